@@ -52,6 +52,8 @@ class NeatConfig:
     initial_connection_fraction: float = param(
         1.0, "fraction of input->output connections each initial genome gets, chosen at random "
         "(the paper: 0.5; neat-python 'full': 1.0)", min=0.0, max=1.0)
+    diversity_k: int = param(0, "k of the k-nearest-neighbour diversity (0: the population "
+                             "size, as the paper)", min=0)
     # ----------------------------------------------------------------- structural mutation
     node_add_prob: float = param(0.2, "probability of splitting a connection with a new node",
                                  min=0.0, max=1.0)

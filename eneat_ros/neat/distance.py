@@ -1,0 +1,80 @@
+"""Genomic (compatibility) distance, neat-python's definition, vectorised over a population.
+
+For two genomes, over node genes and over connection genes separately:
+    (c_w * sum of attribute differences of matching genes + c_d * number of disjoint genes)
+    / number of genes of the larger genome
+where a node's attribute difference is |Δbias| + |Δresponse| + [activation differs] +
+[aggregation differs] and a connection's is |Δweight| + [enabled differs]. The genome distance
+is the node part plus the connection part.
+
+Speciation needs the distance of every genome to a handful of representatives; a
+`DistanceTable` lays the population out as dense gene matrices once so that each
+representative's distances to everyone are a few numpy operations, not thousands of Python
+loops.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .config import NeatConfig
+from .genome import Genome
+
+
+class DistanceTable:
+    def __init__(self, genomes: list[Genome], config: NeatConfig):
+        self.keys = [g.key for g in genomes]
+        self.row = {k: i for i, k in enumerate(self.keys)}
+        self._cw = config.compatibility_weight_coefficient
+        self._cd = config.compatibility_disjoint_coefficient
+        n = len(genomes)
+        conn_cols = {k: j for j, k in enumerate(sorted({i for g in genomes for i in g.connections}))}
+        node_cols = {k: j for j, k in enumerate(sorted({i for g in genomes for i in g.nodes}))}
+        codes: dict[str, float] = {}
+        shape_c, shape_n = (n, len(conn_cols)), (n, len(node_cols))
+        self._c_has = np.zeros(shape_c, bool)
+        self._c_val = np.zeros(shape_c + (2,))          # weight, enabled
+        self._n_has = np.zeros(shape_n, bool)
+        self._n_val = np.zeros(shape_n + (4,))          # bias, response, activation, aggregation
+        # Gather all genes as flat index/value lists, then scatter them in one go.
+        cr, cc, cv, nr, nc, nv = [], [], [], [], [], []
+        for r, g in enumerate(genomes):
+            for inn, c in g.connections.items():
+                cr.append(r)
+                cc.append(conn_cols[inn])
+                cv.append((c.weight, c.enabled))
+            for nid, nd in g.nodes.items():
+                nr.append(r)
+                nc.append(node_cols[nid])
+                nv.append((nd.bias, nd.response, codes.setdefault(nd.activation, len(codes)),
+                           codes.setdefault(nd.aggregation, len(codes))))
+        self._c_has[cr, cc] = True
+        self._c_val[cr, cc] = np.array(cv, float).reshape(-1, 2)
+        self._n_has[nr, nc] = True
+        self._n_val[nr, nc] = np.array(nv, float).reshape(-1, 4)
+        self._c_count = self._c_has.sum(axis=1)
+        self._n_count = self._n_has.sum(axis=1)
+
+    @staticmethod
+    def _part(has, val, count, r, numeric: int, cw: float, cd: float) -> np.ndarray:
+        both = has & has[r]
+        disjoint = (has ^ has[r]).sum(axis=1)
+        diff = np.abs(val - val[r])
+        # Numeric attributes count their difference, categorical ones count 1 if they differ.
+        per_gene = diff[..., :numeric].sum(axis=-1) + (diff[..., numeric:] != 0).sum(axis=-1)
+        attr = np.where(both, per_gene, 0.0).sum(axis=1)
+        largest = np.maximum(count, count[r])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = (cw * attr + cd * disjoint) / largest
+        return np.where(largest > 0, out, 0.0)
+
+    def from_row(self, r: int) -> np.ndarray:
+        """Distances from genome row r to every genome in the table."""
+        return (self._part(self._n_has, self._n_val, self._n_count, r, 2, self._cw, self._cd) +
+                self._part(self._c_has, self._c_val, self._c_count, r, 1, self._cw, self._cd))
+
+    def from_key(self, key: int) -> np.ndarray:
+        return self.from_row(self.row[key])
+
+
+def distance(a: Genome, b: Genome, config: NeatConfig) -> float:
+    return float(DistanceTable([a, b], config).from_row(0)[1])

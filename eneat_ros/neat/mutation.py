@@ -1,0 +1,157 @@
+"""Creating and mutating genomes, following neat-python's DefaultGenome semantics.
+
+Structural mutations (add/delete node, add/delete connection) each fire with their own
+probability, in that order, then every gene's attributes are mutated. Random numbers are drawn
+per genome as vectors in a fixed order, so a genome's mutation depends only on the generator's
+state, never on dict order or timing.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .config import NeatConfig
+from .genome import ConnectionGene, Genome, NodeGene, creates_cycle
+from .innovation import InnovationTracker
+
+
+def _clamp(value: float, lo: float, hi: float) -> float:
+    return max(lo, min(hi, value))
+
+
+def new_float(rng: np.random.Generator, config: NeatConfig, attr: str) -> float:
+    """A fresh value of `attr` ('weight', 'bias', 'response'): N(init_mean, init_stdev), clamped."""
+    value = rng.normal(getattr(config, f"{attr}_init_mean"), getattr(config, f"{attr}_init_stdev"))
+    return _clamp(float(value), getattr(config, f"{attr}_min_value"),
+                  getattr(config, f"{attr}_max_value"))
+
+
+def new_node(node_id: int, rng: np.random.Generator, config: NeatConfig) -> NodeGene:
+    return NodeGene(node_id, new_float(rng, config, "bias"), new_float(rng, config, "response"),
+                    config.activation_default, config.aggregation_default)
+
+
+def initial_genome(key: int, rng: np.random.Generator, config: NeatConfig,
+                   tracker: InnovationTracker) -> Genome:
+    """No hidden nodes; a random `initial_connection_fraction` of the input->output connections
+    (the paper: half, randomly scattered), random weights."""
+    genome = Genome(key, config.num_inputs, config.num_outputs)
+    for o in genome.output_ids:
+        genome.nodes[o] = new_node(o, rng, config)
+    pairs = [(i, o) for i in genome.input_ids for o in genome.output_ids]
+    count = round(config.initial_connection_fraction * len(pairs))
+    chosen = sorted(rng.choice(len(pairs), size=count, replace=False)) if count else []
+    for index in chosen:
+        src, dst = pairs[index]
+        inn = tracker.initial_connection(src, dst)
+        genome.connections[inn] = ConnectionGene(inn, src, dst, new_float(rng, config, "weight"),
+                                                 True)
+    return genome
+
+
+def mutate(genome: Genome, rng: np.random.Generator, config: NeatConfig,
+           tracker: InnovationTracker) -> None:
+    """Mutate in place: structure first, then attributes (neat-python's order)."""
+    if rng.random() < config.node_add_prob:
+        mutate_add_node(genome, rng, config, tracker)
+    if rng.random() < config.node_delete_prob:
+        mutate_delete_node(genome, rng)
+    if rng.random() < config.conn_add_prob:
+        mutate_add_connection(genome, rng, config, tracker)
+    if rng.random() < config.conn_delete_prob:
+        mutate_delete_connection(genome, rng)
+    mutate_attributes(genome, rng, config)
+
+
+def mutate_add_node(genome: Genome, rng: np.random.Generator, config: NeatConfig,
+                    tracker: InnovationTracker) -> None:
+    """Split a random connection a->b into a->new (weight 1) and new->b (the old weight); the
+    old connection is disabled, so the network's function is nearly unchanged."""
+    if not genome.connections:
+        return
+    innovations = sorted(genome.connections)
+    conn = genome.connections[innovations[rng.integers(len(innovations))]]
+    node_id, in_inn, out_inn = tracker.split(conn.innovation)
+    if node_id in genome.nodes or in_inn in genome.connections or out_inn in genome.connections:
+        return  # this genome already made this very split this generation
+    conn.enabled = False
+    genome.nodes[node_id] = new_node(node_id, rng, config)
+    genome.connections[in_inn] = ConnectionGene(in_inn, conn.src, node_id, 1.0, True)
+    genome.connections[out_inn] = ConnectionGene(out_inn, node_id, conn.dst, conn.weight, True)
+
+
+def mutate_delete_node(genome: Genome, rng: np.random.Generator) -> None:
+    """Remove a random hidden node and every connection touching it."""
+    hidden = genome.hidden_ids()
+    if not hidden:
+        return
+    node_id = hidden[rng.integers(len(hidden))]
+    del genome.nodes[node_id]
+    for inn in [i for i, c in genome.connections.items() if node_id in (c.src, c.dst)]:
+        del genome.connections[inn]
+
+
+def mutate_add_connection(genome: Genome, rng: np.random.Generator, config: NeatConfig,
+                          tracker: InnovationTracker) -> None:
+    """Connect a random source (input, hidden or output) to a random non-input node, unless the
+    pair exists, both are outputs (as neat-python), or it would close a cycle."""
+    targets = sorted(genome.nodes)
+    dst = targets[rng.integers(len(targets))]
+    sources = targets + genome.input_ids
+    src = sources[rng.integers(len(sources))]
+    if src < genome.num_outputs and src >= 0 and dst < genome.num_outputs:
+        return
+    if any(c.src == src and c.dst == dst for c in genome.connections.values()):
+        return
+    if creates_cycle(genome, src, dst):
+        return
+    inn = tracker.connection(src, dst)
+    if inn in genome.connections:
+        return
+    genome.connections[inn] = ConnectionGene(inn, src, dst, new_float(rng, config, "weight"), True)
+
+
+def mutate_delete_connection(genome: Genome, rng: np.random.Generator) -> None:
+    if genome.connections:
+        innovations = sorted(genome.connections)
+        del genome.connections[innovations[rng.integers(len(innovations))]]
+
+
+def _mutate_floats(values: np.ndarray, rng: np.random.Generator, config: NeatConfig,
+                   attr: str) -> np.ndarray:
+    """neat-python's FloatAttribute.mutate_value, vectorised: with probability mutate_rate
+    add N(0, mutate_power), else with probability replace_rate draw a fresh value."""
+    n = len(values)
+    roll = rng.random(n)
+    noise = rng.normal(0.0, 1.0, n) * getattr(config, f"{attr}_mutate_power")
+    fresh = rng.normal(getattr(config, f"{attr}_init_mean"), getattr(config, f"{attr}_init_stdev"), n)
+    rate = getattr(config, f"{attr}_mutate_rate")
+    replace = getattr(config, f"{attr}_replace_rate")
+    out = np.where(roll < rate, values + noise, np.where(roll < rate + replace, fresh, values))
+    return np.clip(out, getattr(config, f"{attr}_min_value"), getattr(config, f"{attr}_max_value"))
+
+
+def _mutate_choices(current: list[str], rng: np.random.Generator, rate: float,
+                    options: tuple[str, ...]) -> list[str]:
+    roll = rng.random(len(current))
+    picks = rng.integers(len(options), size=len(current))
+    return [options[p] if r < rate else c for c, r, p in zip(current, roll, picks)]
+
+
+def mutate_attributes(genome: Genome, rng: np.random.Generator, config: NeatConfig) -> None:
+    conns = genome.sorted_connections()
+    if conns:
+        weights = _mutate_floats(np.array([c.weight for c in conns]), rng, config, "weight")
+        toggles = rng.random(len(conns)) < config.enabled_mutate_rate
+        for c, w, t in zip(conns, weights.tolist(), toggles.tolist()):
+            c.weight = w
+            if t:
+                c.enabled = not c.enabled
+    nodes = [genome.nodes[k] for k in sorted(genome.nodes)]
+    biases = _mutate_floats(np.array([n.bias for n in nodes]), rng, config, "bias")
+    responses = _mutate_floats(np.array([n.response for n in nodes]), rng, config, "response")
+    acts = _mutate_choices([n.activation for n in nodes], rng, config.activation_mutate_rate,
+                           config.activation_options)
+    aggs = _mutate_choices([n.aggregation for n in nodes], rng, config.aggregation_mutate_rate,
+                           config.aggregation_options)
+    for n, b, r, a, g in zip(nodes, biases.tolist(), responses.tolist(), acts, aggs):
+        n.bias, n.response, n.activation, n.aggregation = b, r, a, g
