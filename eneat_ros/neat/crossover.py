@@ -1,8 +1,10 @@
 """Crossover by historical marking (neat-python's configure_crossover).
 
 Genes are aligned by innovation number (connections) and node id (nodes). A matching gene takes
-each attribute from either parent with equal probability; disjoint and excess genes come from
-the fitter parent only, so the child has exactly the fitter parent's structure.
+each attribute from either parent with equal probability, and where either parent has it
+disabled the child's copy is disabled with probability 0.75 (NEAT's rule, as neat-python 2.x);
+disjoint and excess genes come from the fitter parent only, so the child has exactly the
+fitter parent's structure.
 """
 from __future__ import annotations
 
@@ -25,14 +27,16 @@ def crossover(parent_a: Genome, parent_b: Genome, key: int,
     conn_keys = sorted(fit.connections)
     node_keys = sorted(fit.nodes)
     # One vector of coin flips per gene attribute, in a fixed order.
-    conn_coins = rng.random((len(conn_keys), 2)) < 0.5
+    conn_coins = rng.random((len(conn_keys), 3)) < (0.5, 0.5, 0.75)
     node_coins = rng.random((len(node_keys), 4)) < 0.5
-    for inn, (cw, ce) in zip(conn_keys, conn_coins.tolist()):
+    for inn, (cw, ce, disable) in zip(conn_keys, conn_coins.tolist()):
         g1 = fit.connections[inn]
         g2 = other.connections.get(inn, g1)
+        enabled = (g1 if ce else g2).enabled
+        if disable and not (g1.enabled and g2.enabled):
+            enabled = False
         child.connections[inn] = ConnectionGene(inn, g1.src, g1.dst,
-                                                (g1 if cw else g2).weight,
-                                                (g1 if ce else g2).enabled)
+                                                (g1 if cw else g2).weight, enabled)
     for nid, (cb, cr, ca, cg) in zip(node_keys, node_coins.tolist()):
         n1 = fit.nodes[nid]
         n2 = other.nodes.get(nid, n1)

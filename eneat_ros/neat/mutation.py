@@ -92,14 +92,12 @@ def mutate_delete_node(genome: Genome, rng: np.random.Generator) -> None:
 
 def mutate_add_connection(genome: Genome, rng: np.random.Generator, config: NeatConfig,
                           tracker: InnovationTracker) -> None:
-    """Connect a random source (input, hidden or output) to a random non-input node, unless the
-    pair exists, both are outputs (as neat-python), or it would close a cycle."""
+    """Connect a random input or hidden node to a random hidden or output node (neat-python
+    2.x: outputs are never sources), unless the pair exists or it would close a cycle."""
     targets = sorted(genome.nodes)
     dst = targets[rng.integers(len(targets))]
-    sources = targets + genome.input_ids
+    sources = genome.hidden_ids() + genome.input_ids
     src = sources[rng.integers(len(sources))]
-    if src < genome.num_outputs and src >= 0 and dst < genome.num_outputs:
-        return
     if any(c.src == src and c.dst == dst for c in genome.connections.values()):
         return
     if creates_cycle(genome, src, dst):

@@ -52,7 +52,33 @@ def compute_spawn(adjusted_fitness: list[float], previous_sizes: list[int], tota
         spawn_amounts.append(spawn)
     total_spawn = sum(spawn_amounts)
     norm = total / total_spawn
-    return [max(min_species_size, int(round(n * norm))) for n in spawn_amounts]
+    return adjust_spawn_exact([max(min_species_size, int(round(n * norm)))
+                               for n in spawn_amounts], total, min_species_size)
+
+
+def adjust_spawn_exact(spawn: list[int], total: int, min_species_size: int) -> list[int]:
+    """neat-python 2.x: make the counts sum to `total` exactly, one at a time round-robin,
+    adding to the smallest species first or taking from the largest first, never below the
+    minimum (if the minima alone exceed `total`, the minima win)."""
+    spawn = list(spawn)
+    diff = total - sum(spawn)
+    order = sorted(range(len(spawn)), key=lambda i: spawn[i], reverse=diff < 0)
+    i = 0
+    stuck = 0
+    while diff and stuck < len(order):
+        idx = order[i]
+        if diff > 0:
+            spawn[idx] += 1
+            diff -= 1
+            stuck = 0
+        elif spawn[idx] > min_species_size:
+            spawn[idx] -= 1
+            diff += 1
+            stuck = 0
+        else:
+            stuck += 1
+        i = (i + 1) % len(order)
+    return spawn
 
 
 def species_spawn(species_set: SpeciesSet, population: dict[int, Genome], total: int,
