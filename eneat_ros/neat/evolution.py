@@ -138,11 +138,13 @@ class Evolution:
                           if r.key not in self.pending and not 0 <= r.key < self.next_key})
         if unknown:
             raise UnknownGenomeError(f"results for genome ids never asked for: {unknown}")
+        applied = 0
         for r in results:
             genome = self.pending.pop(r.key, None)
             if genome is None:
                 self.ignored_results += 1
                 continue
+            applied += 1
             fitness = float(r.fitness)
             if r.error or not math.isfinite(fitness):
                 log.warning("genome %d: %s; counted as the worst fitness", r.key,
@@ -153,7 +155,7 @@ class Evolution:
             self.records[r.key] = Record(tuple(float(b) for b in r.behaviour), dict(r.metrics),
                                          self.generation)
             self.evaluations += 1
-        if self.pending or not results:
+        if self.pending or not applied:
             return []
         return [self._complete_generation()]
 
