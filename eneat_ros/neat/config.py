@@ -116,8 +116,8 @@ class NeatConfig:
                                 "is removed", min=1)
     species_elitism: int = param(2, "this many best species are never removed as stagnant "
                                  "(the paper's minimum number of species)", min=0)
-    min_species_size: int = param(2, "least number of offspring (neat) or members a species "
-                                  "is given", min=1)
+    min_species_size: int = param(2, "neat: least number of offspring a species is given",
+                                  min=1)
     # ----------------------------------------------------------------- canonical NEAT (mu,lambda)
     elitism: int = param(2, "neat: best members of each species copied unchanged", min=0)
     survival_threshold: float = param(0.2, "neat: fraction of each species allowed to breed",

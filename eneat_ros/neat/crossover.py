@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .genome import ConnectionGene, Genome, NodeGene
+from .genome import Genome
 
 
 def fitter_first(a: Genome, b: Genome) -> tuple[Genome, Genome]:
@@ -23,23 +23,29 @@ def fitter_first(a: Genome, b: Genome) -> tuple[Genome, Genome]:
 def crossover(parent_a: Genome, parent_b: Genome, key: int,
               rng: np.random.Generator) -> Genome:
     fit, other = fitter_first(parent_a, parent_b)
-    child = Genome(key, fit.num_inputs, fit.num_outputs)
-    conn_keys = sorted(fit.connections)
-    node_keys = sorted(fit.nodes)
-    # One vector of coin flips per gene attribute, in a fixed order.
-    conn_coins = rng.random((len(conn_keys), 3)) < (0.5, 0.5, 0.75)
-    node_coins = rng.random((len(node_keys), 4)) < 0.5
-    for inn, (cw, ce, disable) in zip(conn_keys, conn_coins.tolist()):
-        g1 = fit.connections[inn]
-        g2 = other.connections.get(inn, g1)
-        enabled = (g1 if ce else g2).enabled
-        if disable and not (g1.enabled and g2.enabled):
-            enabled = False
-        child.connections[inn] = ConnectionGene(inn, g1.src, g1.dst,
-                                                (g1 if cw else g2).weight, enabled)
-    for nid, (cb, cr, ca, cg) in zip(node_keys, node_coins.tolist()):
-        n1 = fit.nodes[nid]
-        n2 = other.nodes.get(nid, n1)
-        child.nodes[nid] = NodeGene(nid, (n1 if cb else n2).bias, (n1 if cr else n2).response,
-                                    (n1 if ca else n2).activation, (n1 if cg else n2).aggregation)
+    # Start from a copy of the fitter parent, then let matching genes take attributes from the
+    # other parent: one vector of coin flips per attribute, matching genes in key order.
+    child = fit.copy(key)
+    child.fitness = None
+    matching = [inn for inn in sorted(fit.connections) if inn in other.connections]
+    for inn, (cw, ce, cd) in zip(matching, rng.random((len(matching), 3)).tolist()):
+        mine, theirs = child.connections[inn], other.connections[inn]
+        both_enabled = mine.enabled and theirs.enabled
+        if cw >= 0.5:
+            mine.weight = theirs.weight
+        if ce >= 0.5:
+            mine.enabled = theirs.enabled
+        if cd < 0.75 and not both_enabled:
+            mine.enabled = False
+    shared = [nid for nid in sorted(fit.nodes) if nid in other.nodes]
+    for nid, (cb, cr, ca, cg) in zip(shared, rng.random((len(shared), 4)).tolist()):
+        mine, theirs = child.nodes[nid], other.nodes[nid]
+        if cb >= 0.5:
+            mine.bias = theirs.bias
+        if cr >= 0.5:
+            mine.response = theirs.response
+        if ca >= 0.5:
+            mine.activation = theirs.activation
+        if cg >= 0.5:
+            mine.aggregation = theirs.aggregation
     return child

@@ -26,31 +26,18 @@ class DistanceTable:
         self.row = {k: i for i, k in enumerate(self.keys)}
         self._cw = config.compatibility_weight_coefficient
         self._cd = config.compatibility_disjoint_coefficient
-        n = len(genomes)
-        conn_cols = {k: j for j, k in enumerate(sorted({i for g in genomes for i in g.connections}))}
-        node_cols = {k: j for j, k in enumerate(sorted({i for g in genomes for i in g.nodes}))}
-        codes: dict[str, float] = {}
-        shape_c, shape_n = (n, len(conn_cols)), (n, len(node_cols))
-        self._c_has = np.zeros(shape_c, bool)
-        self._c_val = np.zeros(shape_c + (2,))          # weight, enabled
-        self._n_has = np.zeros(shape_n, bool)
-        self._n_val = np.zeros(shape_n + (4,))          # bias, response, activation, aggregation
-        # Gather all genes as flat index/value lists, then scatter them in one go.
-        cr, cc, cv, nr, nc, nv = [], [], [], [], [], []
-        for r, g in enumerate(genomes):
-            for inn, c in g.connections.items():
-                cr.append(r)
-                cc.append(conn_cols[inn])
-                cv.append((c.weight, c.enabled))
-            for nid, nd in g.nodes.items():
-                nr.append(r)
-                nc.append(node_cols[nid])
-                nv.append((nd.bias, nd.response, codes.setdefault(nd.activation, len(codes)),
-                           codes.setdefault(nd.aggregation, len(codes))))
-        self._c_has[cr, cc] = True
-        self._c_val[cr, cc] = np.array(cv, float).reshape(-1, 2)
-        self._n_has[nr, nc] = True
-        self._n_val[nr, nc] = np.array(nv, float).reshape(-1, 4)
+        # Flatten every gene of every genome into columns (one pass each, no per-gene numpy
+        # calls), then scatter into dense [genome, gene] matrices in one go.
+        conns = [c for g in genomes for c in g.connections.values()]
+        nodes = [nd for g in genomes for nd in g.nodes.values()]
+        codes: dict[str, int] = {}
+        self._c_has, self._c_val = _dense(
+            [len(g.connections) for g in genomes], [c.innovation for c in conns],
+            [(c.weight, c.enabled) for c in conns], 2)
+        self._n_has, self._n_val = _dense(
+            [len(g.nodes) for g in genomes], [nd.id for nd in nodes],
+            [(nd.bias, nd.response, codes.setdefault(nd.activation, len(codes)),
+              codes.setdefault(nd.aggregation, len(codes))) for nd in nodes], 4)
         self._c_count = self._c_has.sum(axis=1)
         self._n_count = self._n_has.sum(axis=1)
 
@@ -74,6 +61,17 @@ class DistanceTable:
 
     def from_key(self, key: int) -> np.ndarray:
         return self.from_row(self.row[key])
+
+
+def _dense(counts: list[int], ids: list[int], values: list[tuple], width: int):
+    """(present[genome, gene], values[genome, gene, width]) from per-genome gene lists."""
+    rows = np.repeat(np.arange(len(counts)), counts)
+    columns, cols = np.unique(np.asarray(ids, dtype=np.int64), return_inverse=True)
+    has = np.zeros((len(counts), len(columns)), bool)
+    val = np.zeros((len(counts), len(columns), width))
+    has[rows, cols] = True
+    val[rows, cols] = np.asarray(values, float).reshape(-1, width)
+    return has, val
 
 
 def distance(a: Genome, b: Genome, config: NeatConfig) -> float:

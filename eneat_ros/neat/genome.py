@@ -7,7 +7,7 @@ one connection gene per (src, dst) pair and its connections never form a cycle (
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from .activations import ACTIVATIONS, AGGREGATIONS
 
@@ -68,8 +68,10 @@ class Genome:
 
     def copy(self, key: int | None = None) -> "Genome":
         return Genome(self.key if key is None else key, self.num_inputs, self.num_outputs,
-                      {k: replace(g) for k, g in self.nodes.items()},
-                      {k: replace(g) for k, g in self.connections.items()},
+                      {k: NodeGene(g.id, g.bias, g.response, g.activation, g.aggregation)
+                       for k, g in self.nodes.items()},
+                      {k: ConnectionGene(c.innovation, c.src, c.dst, c.weight, c.enabled)
+                       for k, c in self.connections.items()},
                       self.fitness)
 
     def size(self) -> tuple[int, int]:

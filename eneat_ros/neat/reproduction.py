@@ -51,7 +51,7 @@ def compute_spawn(adjusted_fitness: list[float], previous_sizes: list[int], tota
             spawn -= 1
         spawn_amounts.append(spawn)
     total_spawn = sum(spawn_amounts)
-    norm = total / total_spawn
+    norm = total / total_spawn if total_spawn else 0.0   # all zero: the exact pass shares out
     return adjust_spawn_exact([max(min_species_size, int(round(n * norm)))
                                for n in spawn_amounts], total, min_species_size)
 
@@ -144,9 +144,10 @@ def tournament_size(species_size: int, config: NeatConfig) -> int:
 def eneat_breed(population: dict[int, Genome], species_set: SpeciesSet, config: NeatConfig,
                 rng: np.random.Generator, tracker: InnovationTracker,
                 new_key: Callable[[], int]) -> dict[int, Genome]:
-    """lambda offspring, shared out among species by adjusted fitness, each from two parents
-    picked by tournament within the species."""
-    spawn = species_spawn(species_set, population, config.offspring_size, config.min_species_size)
+    """Exactly lambda offspring, shared out among species by adjusted fitness (a weak species
+    may get none this generation; its members still compete in selection), each from two
+    parents picked by tournament within the species."""
+    spawn = species_spawn(species_set, population, config.offspring_size, 0)
     offspring: dict[int, Genome] = {}
     for sid, count in spawn.items():
         members = [population[m] for m in species_set.species[sid].members]
