@@ -25,6 +25,9 @@ setup(
     entry_points={
         "console_scripts": [
             "eneat = eneat_ros.cli:main",
+            "evolver = eneat_ros.nodes.evolver:main",
+            "simulator = eneat_ros.nodes.simulator:main",
+            "controller = eneat_ros.nodes.controller:main",
         ],
     },
 )
