@@ -75,7 +75,10 @@ fi
 pip_hash="$(hash_files requirements.txt)"
 if [ "$(cat "$VENV/.setup-pip" 2>/dev/null)" != "$pip_hash" ]; then
     say "pip install -r requirements.txt (about a minute on a fresh machine)"
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-input -r requirements.txt
+    # This machine's pip configuration names local package folders that may not exist; pip warns
+    # once a package about each (hundreds of lines): drop those lines, keep everything else.
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-input \
+        -r requirements.txt 2>&1 | { grep -v "^WARNING: Location 'file:.*' is ignored" || true; }
     echo "$pip_hash" > "$VENV/.setup-pip"
     rm -f "$VENV/.setup-interfaces" "$VENV/.setup-python"  # new ROS wheels: rebuild against them
 fi
@@ -147,4 +150,5 @@ if ! out="$(env -u AMENT_PREFIX_PATH -u PYTHONPATH -u LD_LIBRARY_PATH -u _ROS_WH
     die "the venv cannot import rclpy / eneat_interfaces / eneat_ros:
 $out"
 fi
+[ -x "$VENV/bin/eneat" ] || { rm -f "$VENV/.setup-python"; die "pip put no eneat in $VENV/bin"; }
 say "ready: .venv (python, eneat), install/ (source scripts/env.sh for the ROS environment)"
