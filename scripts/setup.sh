@@ -87,12 +87,32 @@ fi
 # Build environment: the venv's bin first on PATH, since cmake and rosidl run `python3` (pitfall 3),
 # and the venv in AMENT_PREFIX_PATH, or rosidl finds no typesupport (pitfall 2). colcon warns that
 # the venv "doesn't contain any 'local_setup.*' files": expected, the venv is not a colcon prefix.
+built=""
 build_env() {
     export VIRTUAL_ENV="$VENV"
     export PATH="$VENV/bin:$PATH"
     export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
     export PYTHONDONTWRITEBYTECODE=1
 }
+
+# Proof that the venv works on its own (no sourcing): ROS, the messages, the package, `eneat`.
+# (_ROS_WHEELS_BOOTSTRAP_COMPLETE too: inherited from a parent python, it would stop the wheels'
+# bootstrapper from setting LD_LIBRARY_PATH, which is unset here.)
+venv_check() {
+    [ -x "$VENV/bin/eneat" ] || { echo "no $VENV/bin/eneat"; return 1; }
+    env -u AMENT_PREFIX_PATH -u PYTHONPATH -u LD_LIBRARY_PATH -u _ROS_WHEELS_BOOTSTRAP_COMPLETE \
+        "$VENV/bin/python" -c \
+        'import rclpy, eneat_ros; from eneat_interfaces.msg import Genome, PopulationStats' 2>&1
+}
+
+# If it does not (say part of .venv was deleted) while the stamps say all is done, forget the
+# stamps of the build steps so that they run again.
+if ! venv_check >/dev/null; then
+    rm -f "$VENV/.setup-interfaces" "$VENV/.setup-python"
+    checked=""
+else
+    checked=yes
+fi
 
 # The packages are named by path (--paths), not found by scanning: colcon stops descending at a
 # directory that is a package, and the repository root is one (eneat_ros), so a scan from here
@@ -116,6 +136,7 @@ if [ "$(cat "$VENV/.setup-interfaces" 2>/dev/null)" != "$iface_hash" ] ||
         cmake --install build/eneat_interfaces --prefix "$VENV" >/dev/null
     )
     echo "$iface_hash" > "$VENV/.setup-interfaces"
+    built=yes
 fi
 
 # eneat_ros: --symlink-install, so edits to eneat_ros/*.py and to config and launch files are
@@ -138,17 +159,14 @@ if [ "$(cat "$VENV/.setup-python" 2>/dev/null)" != "$py_hash" ] ||
             --no-deps --no-build-isolation --editable .
     )
     echo "$py_hash" > "$VENV/.setup-python"
+    built=yes
 fi
 
-# Cheap proof that the venv works on its own (no sourcing): ROS, the messages, the package.
-# (_ROS_WHEELS_BOOTSTRAP_COMPLETE too: inherited from a parent python, it would stop the wheels'
-# bootstrapper from setting LD_LIBRARY_PATH, which is unset here.)
-if ! out="$(env -u AMENT_PREFIX_PATH -u PYTHONPATH -u LD_LIBRARY_PATH -u _ROS_WHEELS_BOOTSTRAP_COMPLETE \
-      "$VENV/bin/python" -c \
-      'import rclpy, eneat_ros; from eneat_interfaces.msg import Genome, PopulationStats' 2>&1)"; then
-    rm -f "$VENV/.setup-interfaces" "$VENV/.setup-python"   # so the next run rebuilds
-    die "the venv cannot import rclpy / eneat_interfaces / eneat_ros:
+if [ -z "$checked" ] || [ -n "$built" ]; then
+    if ! out="$(venv_check)"; then
+        rm -f "$VENV/.setup-interfaces" "$VENV/.setup-python"   # so that the next run rebuilds
+        die "the venv cannot run eneat_ros without sourcing:
 $out"
+    fi
 fi
-[ -x "$VENV/bin/eneat" ] || { rm -f "$VENV/.setup-python"; die "pip put no eneat in $VENV/bin"; }
 say "ready: .venv (python, eneat), install/ (source scripts/env.sh for the ROS environment)"
