@@ -14,7 +14,7 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from eneat_interfaces.msg import EvaluationRequest, EvaluationResult, GenomeEvaluation
@@ -81,6 +81,11 @@ def latch(node, generations):
 def main(argv):
     rclpy.init()
     node = rclpy.create_node("interfaces_peer")
+    # The executor exists before READY is printed: a SIGINT right after READY shuts the context
+    # down, and creating an executor then (as rclpy.spin(node) does) raises RCLError, where
+    # spinning an existing executor just returns.
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
         if argv[1] == "simulator":
             simulator(node)
@@ -88,10 +93,17 @@ def main(argv):
             latch(node, int(argv[2]))
         else:
             raise SystemExit(f"unknown mode {argv[1]!r}")
-        rclpy.spin(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # rclpy's SIGINT handler shuts the context down from another thread; if that lands while
+        # the executor builds its wait set, spin raises RCLError (a RuntimeError) instead of
+        # ExternalShutdownException (a known rclpy race). After a shutdown it is a clean exit.
+        if rclpy.ok():
+            raise
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
 
