@@ -1,0 +1,244 @@
+"""The hot path: many genomes' episodes stepped in lockstep, bit-exact with the reference.
+
+`rollout_gymnasium` is the definition; this computes the same numbers for each genome,
+bit for bit, at a fraction of the cost: K simulations live in `mujoco.batch.Batch` (MuJoCo
+on its own threads, GIL released, bit-identical to a loop of `mj_step`), their networks are
+evaluated together by `BatchedNetworks`, rewards are vectorised over the simulations with
+the same arithmetic as the gymnasium loop, and a slot takes the next genome the moment its
+episode ends.
+
+Why two lanes: physics is ~90 % of the work, and the Python between two physics calls
+(networks, rewards, refills) would leave the cores idle if it ran between them. The slots
+are split into two lanes, each its own Batch; while one lane's physics runs on a worker
+thread, the main thread does the other lane's Python. On a machine whose cores are all busy
+with physics, that halves what the Python costs in wall time.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from typing import Callable, Sequence
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from ..neat.evaluation import Evaluation
+from ..neat.genome import Genome, GenomeError
+from ..neat.network import BatchedNetworks, compile_genome
+from .config import EpisodeConfig
+from .rewards import GymReward, IndependentLeg
+from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
+from .seeds import initial_state
+
+Job = tuple[Genome, int]   # a genome and its episode seed
+
+
+class _Lane:
+    """Slots simulated by one Batch, with their networks, rewards and episode counters."""
+
+    def __init__(self, model, init_qpos, init_qvel, dt, episode: EpisodeConfig, slots: int,
+                 threads: int):
+        self.episode, self.slots = episode, slots
+        self.init_qpos, self.init_qvel = init_qpos, init_qvel
+        self.batch = mjbatch.Batch(model, slots, nthread=threads)
+        bind = self.batch.bind
+        self.qpos, self.qvel, self.ctrl = bind("qpos"), bind("qvel"), bind("ctrl")
+        self.xanchor, self.geom_xpos, self.geom_xmat = (bind("xanchor"), bind("geom_xpos"),
+                                                        bind("geom_xmat"))
+        self.nets = BatchedNetworks(slots, NUM_INPUTS, NUM_OUTPUTS)
+        self.leg = IndependentLeg(model, episode.th_r, episode.th_l, episode.lope_sigma,
+                                  n=slots)
+        self.gym = GymReward(dt, (episode.healthy_z_min, episode.healthy_z_max),
+                             (episode.healthy_angle_min, episode.healthy_angle_max))
+        nq = model.nq
+        self.obs = np.zeros((slots, nq - 1 + model.nv))
+        self.obs_pos, self.obs_vel = self.obs[:, :nq - 1], self.obs[:, nq - 1:]
+        self.job = np.full(slots, -1)           # index of the job in each slot, -1: idle
+        self.key = [0] * slots                  # its genome's key
+        self.steps = np.zeros(slots, np.int64)
+        self.gym_return = np.zeros(slots)
+        self.x_start = np.zeros(slots)
+        self.x_before = np.zeros(slots)
+        self.action = np.zeros((slots, NUM_OUTPUTS))
+        self.errors: dict[int, str] = {}        # slot -> why its episode failed
+        self.ids: np.ndarray | None = None      # slots to step; None: all
+
+    @property
+    def busy(self) -> bool:
+        return bool((self.job >= 0).any())
+
+    def start(self, starts: list[tuple[int, int, object, int]]) -> None:
+        """Begin episodes: (slot, job index, compiled network, seed) each."""
+        if starts:
+            ids = np.array([s[0] for s in starts])
+            self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+            for slot, job, net, seed in starts:
+                self.nets.set(slot, net)
+                self.key[slot] = net.key
+                self.qpos[slot], self.qvel[slot] = initial_state(
+                    seed, self.init_qpos, self.init_qvel, self.episode.reset_noise_scale)
+                self.job[slot] = job
+                self.errors.pop(slot, None)
+            self.leg.reset_many(ids, self.qpos)
+            self.x_start[ids] = self.qpos[ids, 0]
+            self.steps[ids] = 0
+            self.gym_return[ids] = 0.0
+        busy = self.job >= 0
+        self.ids = None if busy.all() else np.flatnonzero(busy)
+
+    def act(self) -> None:
+        """Observe and decide: the controls of every busy slot (main thread)."""
+        self.obs_pos[:] = self.qpos[:, 1:]
+        np.clip(self.qvel, -10.0, 10.0, out=self.obs_vel)
+        self.action[:] = self.nets.activate(self.obs)
+        if self.nets.overflow.any():
+            for slot in np.flatnonzero(self.nets.overflow & (self.job >= 0)).tolist():
+                self.errors.setdefault(slot, overflow_error(int(self.steps[slot])))
+        self.ctrl[:] = self.action
+        self.x_before[:] = self.qpos[:, 0]
+
+    def physics(self) -> None:
+        """One control step of every busy slot (a worker thread: the GIL is released)."""
+        try:
+            self.batch.step(self.ids, nstep=self.episode.frame_skip)
+        except mjbatch.SimulationError as exc:
+            for slot in np.asarray(exc.ids).tolist():
+                self.errors.setdefault(slot, f"MuJoCo: {self.batch.error(slot)}")
+
+    def account(self) -> list[tuple[int, int, Evaluation | None]]:
+        """Rewards of the step just simulated; the episodes that ended, as (slot, job,
+        evaluation) with the evaluation built from this lane's counters."""
+        healthy = self.gym.healthy(self.qpos)
+        self.gym_return += self.gym(self.x_before, self.qpos, self.action, healthy)
+        self.leg.step_many(self.qpos, self.xanchor, self.geom_xpos, self.geom_xmat)
+        self.steps += 1
+        done = self.steps >= self.episode.max_steps
+        if self.episode.terminate_when_unhealthy:
+            done |= ~healthy
+        done &= self.job >= 0
+        for slot in self.errors:
+            done[slot] = True
+        ended = []
+        if done.any():
+            leg = self.leg.values()
+            for slot in np.flatnonzero(done).tolist():
+                key, error = self.key[slot], self.errors.get(slot)
+                if error is None:
+                    x_end = float(self.qpos[slot, 0])
+                    result = evaluation(key, self.episode, leg[slot], self.gym_return[slot],
+                                        x_end - self.x_start[slot], self.steps[slot], x_end)
+                else:
+                    result = failed(key, error)
+                ended.append((slot, int(self.job[slot]), result))
+                self.job[slot] = -1
+        return ended
+
+
+class BatchEvaluator:
+    """Evaluates lists of (genome, seed) jobs; keeps its simulations between calls, since
+    the evolver and simulator nodes call it every generation.
+
+    `slots` simulations run at once (more slots: more work per numpy call and per physics
+    call, more memory); `threads` is the number of physics threads (0: all cores).
+    """
+
+    def __init__(self, episode: EpisodeConfig, slots: int = 64, threads: int = 0):
+        if slots < 1:
+            raise ValueError("slots must be >= 1")
+        self.episode = episode
+        env = make_env(episode)       # the model exactly as gymnasium builds it
+        sim = env.unwrapped
+        model, qpos0, qvel0, dt = sim.model, sim.init_qpos.copy(), sim.init_qvel.copy(), sim.dt
+        env.close()
+        threads = threads or os.cpu_count() or 1
+        if threads >= 2 and slots >= 2:
+            sizes, nthreads = [slots - slots // 2, slots // 2], [threads - threads // 2,
+                                                                 threads // 2]
+        else:
+            sizes, nthreads = [slots], [threads]
+        self._lanes = [_Lane(model, qpos0, qvel0, dt, episode, n, t)
+                       for n, t in zip(sizes, nthreads)]
+        self._pool = ThreadPoolExecutor(len(self._lanes)) if len(self._lanes) > 1 else None
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def __enter__(self) -> "BatchEvaluator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def evaluate(self, jobs: Sequence[Job],
+                 progress: Callable[[int], object] | None = None) -> list[Evaluation]:
+        """Evaluations of `jobs`, in their order. A genome that cannot be compiled, or
+        whose network overflows or simulation fails, gets an Evaluation with `error` set
+        (fitness -inf); the others are unaffected. `progress(n)` is told of every n
+        evaluations completed (e.g. a tqdm bar's `update`)."""
+        results: list[Evaluation | None] = [None] * len(jobs)
+        pending = iter(range(len(jobs)))
+
+        def fill(lane: _Lane, free: list[int]) -> None:
+            starts, errors = [], 0
+            for slot in free:
+                for i in pending:
+                    genome, seed = jobs[i]
+                    try:
+                        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+                            raise GenomeError(f"episode seed {seed!r} is not an int >= 0")
+                        net = compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS)
+                    except GenomeError as exc:
+                        results[i] = failed(genome.key, str(exc))
+                        errors += 1
+                        continue
+                    starts.append((slot, i, net, seed))
+                    break
+            lane.start(starts)
+            if progress is not None and errors:
+                progress(errors)
+
+        def finish(lane: _Lane) -> None:
+            ended = lane.account()
+            for slot, i, result in ended:
+                results[i] = result
+            if ended:
+                fill(lane, [slot for slot, _, _ in ended])
+                if progress is not None:
+                    progress(len(ended))
+
+        for lane in self._lanes:
+            fill(lane, list(range(lane.slots)))
+        if self._pool is None:
+            lane = self._lanes[0]
+            while lane.busy:
+                lane.act()
+                lane.physics()
+                finish(lane)
+        else:
+            running = {}
+            for lane in self._lanes:
+                if lane.busy:
+                    lane.act()
+                    running[id(lane)] = self._pool.submit(lane.physics)
+            while running:
+                for lane in self._lanes:
+                    future = running.pop(id(lane), None)
+                    if future is None:
+                        continue
+                    future.result()
+                    finish(lane)
+                    if lane.busy:
+                        lane.act()
+                        running[id(lane)] = self._pool.submit(lane.physics)
+        return results
+
+
+def evaluate_batch(jobs: Sequence[Job], episode: EpisodeConfig, slots: int = 64,
+                   threads: int = 0,
+                   progress: Callable[[int], object] | None = None) -> list[Evaluation]:
+    """One-off BatchEvaluator(episode, slots, threads).evaluate(jobs, progress)."""
+    with BatchEvaluator(episode, slots, threads) as evaluator:
+        return evaluator.evaluate(jobs, progress)

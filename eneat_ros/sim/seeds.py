@@ -1,0 +1,31 @@
+"""Episode seeds and the initial state they give.
+
+An evaluation is fully determined by (genome, episode seed), and the seed by (run seed,
+genome key), so any simulator on any host computes the same rollout (DESIGN.md).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def episode_seed(run_seed: int, genome_key: int) -> int:
+    """A seed for genome `genome_key`'s episode in run `run_seed`, mixed by SeedSequence so
+    that nearby keys give unrelated episodes; the same on every process and host."""
+    if run_seed < 0 or genome_key < 0:
+        raise ValueError(f"run seed and genome key must be >= 0, got {run_seed}, {genome_key}")
+    return int(np.random.SeedSequence([run_seed, genome_key]).generate_state(1, np.uint64)[0])
+
+
+def initial_state(seed: int, init_qpos: np.ndarray, init_qvel: np.ndarray,
+                  noise_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """qpos and qvel after `env.reset(seed=seed)` of a gymnasium MuJoCo locomotion env.
+
+    gymnasium seeds `np_random` with Generator(PCG64(SeedSequence(seed)))
+    (gymnasium.utils.seeding.np_random) and Walker2d's reset_model draws the qpos noise,
+    then the qvel noise, uniform in [-scale, scale]; the same draws here give the same
+    bits without creating an environment.
+    """
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+    qpos = init_qpos + rng.uniform(low=-noise_scale, high=noise_scale, size=len(init_qpos))
+    qvel = init_qvel + rng.uniform(low=-noise_scale, high=noise_scale, size=len(init_qvel))
+    return qpos, qvel
