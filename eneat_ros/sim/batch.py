@@ -95,6 +95,7 @@ class _Lane:
         if self.nets.overflow.any():
             for slot in np.flatnonzero(self.nets.overflow & (self.job >= 0)).tolist():
                 self.errors.setdefault(slot, overflow_error(int(self.steps[slot])))
+                self.action[slot] = 0.0   # the episode is over; spare MuJoCo the NaNs
         self.ctrl[:] = self.action
         self.x_before[:] = self.qpos[:, 0]
 
