@@ -19,6 +19,10 @@ evolver:
     activation_default: clamped       # "the clamped function ... was a winning choice"
     activation_options: [clamped]
     activation_mutate_rate: 0.0
+    # The paper gives no compatibility threshold but insists on several species. neat-python's
+    # 3.0 puts every initial Walker2d genome (17x6 inputs/outputs, half connected, N(0,1)
+    # weights) into one species: their distances are 1.4 to 2.3. 1.8 starts with ~14 species.
+    compatibility_threshold: 1.8
     max_stagnation: 20                # Th_s
     species_elitism: 2                # the minimum number of species kept (no number given)
     tournament_fraction: 0.1          # e%

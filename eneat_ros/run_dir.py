@@ -63,10 +63,10 @@ class RunDirectory:
         saved = self.saved_config()
         changed = saved.differences(config)
         if changed:
-            raise ConfigError(f"{self.path}: resuming with a different configuration "
-                              f"({', '.join(f'{k}: {saved.to_mapping()[k]!r} -> '
-                                            f'{config.to_mapping()[k]!r}' for k in changed)}); "
-                              "only the stopping condition may change")
+            before, after = saved.to_mapping(), config.to_mapping()
+            what = ", ".join(f"{k}: {before[k]!r} -> {after[k]!r}" for k in changed)
+            raise ConfigError(f"{self.path}: resuming with a different configuration ({what});"
+                              " only the stopping condition may change")
         if evo.config != saved.neat:
             raise CheckpointError(f"{self.checkpoint_path}: does not match {self.config_path}")
         merged = saved.with_stop(config)
