@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from eneat_ros.neat.activations import ACTIVATIONS, AGGREGATIONS
-from eneat_ros.neat.genome import ConnectionGene, Genome, NodeGene
+from eneat_ros.neat.genome import ConnectionGene, Genome, NodeGene, creates_cycle
 
 
 def random_genome(rng: np.random.Generator, key: int = 0, num_inputs: int = 17,
@@ -52,3 +52,32 @@ def initial_genome(rng: np.random.Generator, key: int = 0, num_inputs: int = 17,
     conns = {inn: ConnectionGene(inn, pairs[p][0], pairs[p][1], float(rng.normal()), True)
              for inn, p in enumerate(chosen)}
     return Genome(key, num_inputs, num_outputs, nodes, conns)
+
+
+def evolved_genome(rng: np.random.Generator, key: int = 0, splits: int = 4, extra: int = 8,
+                   activation: str = "clamped") -> Genome:
+    """A genome shaped as a few generations of NEAT shape one: an initial genome, then
+    `splits` connections split by a new hidden node (the old one disabled, in-weight 1, the
+    out-weight the old weight) and `extra` new feed-forward connections. With the defaults,
+    67 connection genes, 63 enabled."""
+    g = initial_genome(rng, key, activation=activation)
+    inn = max(g.connections) + 1
+    for _ in range(splits):
+        old = g.connections[int(rng.choice([i for i, c in g.connections.items() if c.enabled]))]
+        old.enabled = False
+        h = max(g.nodes) + 1
+        g.nodes[h] = NodeGene(h, 0.0, 1.0, activation, "sum")
+        g.connections[inn] = ConnectionGene(inn, old.src, h, 1.0, True)
+        g.connections[inn + 1] = ConnectionGene(inn + 1, h, old.dst, old.weight, True)
+        inn += 2
+    sources = [-1 - i for i in range(g.num_inputs)] + g.hidden_ids()
+    targets = g.hidden_ids() + list(range(g.num_outputs))
+    pairs = {(c.src, c.dst) for c in g.connections.values()}
+    while extra:
+        src, dst = int(rng.choice(sources)), int(rng.choice(targets))
+        if (src, dst) not in pairs and not creates_cycle(g, src, dst):
+            g.connections[inn] = ConnectionGene(inn, src, dst, float(rng.normal()), True)
+            pairs.add((src, dst))
+            inn += 1
+            extra -= 1
+    return g

@@ -216,3 +216,27 @@ def test_overflow_is_reported_per_slot():
     assert math.isnan(y[0, 0]) and y[1, 0] == (1e-3 * 1e10) ** 3
     with pytest.raises(OverflowError):
         FeedForwardNetwork.create(g).activate([1e200])
+
+
+@pytest.mark.parametrize("name", sorted(ACTIVATIONS))
+def test_every_activation_is_bit_identical_on_special_values(name):
+    """Each activation as the batched evaluator computes it, against the reference, at the
+    clipping bounds, signed zeros, infinities, NaN and random values. The second genome's
+    pre-activation is -0.0 + -1 * (0.0 + -x): x itself, -0.0 included."""
+    rng = np.random.default_rng(4)
+    z = np.concatenate([[0.0, -0.0, math.inf, -math.inf, math.nan, 1.0, -1.0, 12.0, -12.0,
+                         24.0, -24.0, 3.4, -3.4, 1e-300, 5e-324, 1e154, -1e154, 1e300],
+                        np.nextafter(12.0, [0.0, 24.0]), np.nextafter(-24.0, [0.0, -48.0]),
+                        rng.normal(size=300), rng.normal(size=300) * 30.0])
+    for bias, response, weight in ((0.0, 1.0, 1.0), (-0.0, -1.0, -1.0)):
+        net = compile_genome(make(1, [(0, bias, response, name)], [(1, -1, 0, weight)]))
+        ref = FeedForwardNetwork(net)
+        batch = BatchedNetworks(len(z), 1, 1)
+        for k in range(len(z)):
+            batch.set(k, net)
+        got = batch.activate(z[:, None])[:, 0]
+        for k, v in enumerate(z.tolist()):
+            want, overflow = reference_outputs(ref, np.array([v]))
+            assert batch.overflow[k] == overflow
+            if not overflow:
+                assert bits(got[k]) == bits(want[0]), (name, v, got[k], want)

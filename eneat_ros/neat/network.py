@@ -181,21 +181,29 @@ class FeedForwardNetwork:
 
 
 # ------------------------------------------------------------------------------- batched
-# Activations numpy computes exactly as the scalar definitions do, NaN and -0.0 included:
-# `np.where` with the scalar code's comparisons, never np.clip/np.maximum, which propagate
-# NaN where Python's `min`/`max` do not. Every other activation is applied element by
-# element with the reference function itself: numpy's SIMD exp/tanh/sin differ from `math`'s
-# in the last bit, and `x**2` may not be libm's pow.
-def _clamped(z):
-    z = np.where(z < 1.0, z, 1.0)
-    return np.where(z > -1.0, z, -1.0)
+# Activations computed over arrays with exactly the scalar definitions' arithmetic. The
+# clipping is `max(lo, min(hi, z))` written with the same comparisons (`np.where`, never
+# np.clip/np.minimum, which propagate NaN where Python's `min`/`max` do not), and the libm
+# call stays `math`'s, mapped over the elements: numpy's SIMD exp/tanh/sin differ from it in
+# the last bit. gauss, square and cube (`**` is libm's pow, which may raise OverflowError)
+# run the reference function element by element.
+def _clip(z, lo, hi):
+    z = np.where(z < hi, z, hi)
+    return np.where(z > lo, z, lo)
 
 
-def _relu(z):
-    return np.where(z > 0.0, z, 0.0)
+def _math(f, z):
+    return np.fromiter(map(f, z.reshape(-1).tolist()), np.float64, z.size).reshape(z.shape)
 
 
-_EXACT = {"clamped": _clamped, "relu": _relu, "abs": np.abs}
+_VECTOR = {
+    "clamped": lambda z: _clip(z, -1.0, 1.0),
+    "relu": lambda z: np.where(z > 0.0, z, 0.0),
+    "abs": np.abs,
+    "sigmoid": lambda z: 1.0 / (1.0 + _math(math.exp, -_clip(5.0 * z, -60.0, 60.0))),
+    "tanh": lambda z: _math(math.tanh, _clip(2.5 * z, -60.0, 60.0)),
+    "sin": lambda z: _math(math.sin, _clip(5.0 * z, -60.0, 60.0)),
+}
 # Activation code 0 marks an unused node position, 1 is identity (nothing to do).
 _ACT_NAMES = ["", "identity"] + sorted(a for a in ACTIVATIONS if a != "identity")
 _ACT_CODE = {a: i for i, a in enumerate(_ACT_NAMES)}
@@ -426,8 +434,8 @@ class BatchedNetworks:
             acts = []
             for code in present:
                 name = _ACT_NAMES[code]
-                # A cheap exact activation may run over unused positions too.
-                whole = len(present) == 1 and counts[1] == 0 and name in _EXACT
+                # A vectorised activation may run over unused positions too.
+                whole = len(present) == 1 and counts[1] == 0 and name in _VECTOR
                 acts.append((name, None if whole else np.flatnonzero(act.reshape(-1) == code)))
             aggs = None
             if agg.any():
@@ -461,10 +469,10 @@ class BatchedNetworks:
             np.add(bias, z, out=z)
             for name, where in acts:
                 if where is None:
-                    z = _EXACT[name](z)
+                    z = _VECTOR[name](z)
                 else:
                     zf = z.reshape(-1)
-                    zf[where] = (_EXACT[name](zf[where]) if name in _EXACT else
+                    zf[where] = (_VECTOR[name](zf[where]) if name in _VECTOR else
                                  self._elementwise(name, zf[where], where, z.shape[1]))
             flat[dst] = z
         return flat.take(self._idx[:, self._lay.idx_size - self.num_outputs:])
