@@ -9,7 +9,7 @@ import pytest
 from eneat_ros.neat.activations import ACTIVATIONS
 from eneat_ros.neat.genome import ConnectionGene, Genome, GenomeError, NodeGene
 from eneat_ros.neat.network import BatchedNetworks, FeedForwardNetwork, compile_genome
-from genomes import initial_genome, random_genome
+from genomes import evolved_genome, initial_genome, random_genome
 
 
 def make(num_inputs, nodes, conns, num_outputs=1):
@@ -192,6 +192,30 @@ def test_batched_is_bit_identical_with_deep_wide_and_sum_only_genomes():
     assert check_bit_identical(rng, genomes, slots=32, steps=40, refills_per_step=6) > 800
 
 
+def test_batched_is_bit_identical_when_plans_are_kept_and_dropped():
+    """Single-activation genomes of several families and depths: a plan is kept while the
+    networks loaded fit it and rebuilt when one does not (another activation, deeper, more
+    terms) or after many loads."""
+    rng = np.random.default_rng(6)
+    genomes = []
+    for k in range(300):
+        kind = k % 6
+        if kind < 2:
+            genomes.append(initial_genome(rng, k, fraction=rng.uniform(0.1, 0.9)))
+        elif kind == 2:
+            genomes.append(initial_genome(rng, k, activation="sigmoid"))
+        elif kind == 3:
+            genomes.append(evolved_genome(rng, k, splits=int(rng.integers(1, 8))))
+        elif kind == 4:
+            genomes.append(initial_genome(rng, k, activation="identity"))
+        else:
+            genomes.append(random_genome(rng, k, activations=("clamped",), aggregations=("sum",)))
+    order = rng.permutation(len(genomes))
+    genomes = [genomes[i] for i in order[:150]] + sorted(
+        (genomes[i] for i in order[150:]), key=lambda g: g.key % 6)   # runs of one family
+    assert check_bit_identical(rng, genomes, slots=12, steps=60, refills_per_step=3) > 500
+
+
 def test_single_slot_and_empty_slots():
     rng = np.random.default_rng(3)
     g = random_genome(rng, 0, hidden=5)
@@ -240,3 +264,33 @@ def test_every_activation_is_bit_identical_on_special_values(name):
             assert batch.overflow[k] == overflow
             if not overflow:
                 assert bits(got[k]) == bits(want[0]), (name, v, got[k], want)
+
+
+def test_preload_and_growth_while_slots_are_loaded():
+    rng = np.random.default_rng(5)
+    small = [compile_genome(initial_genome(rng, k)) for k in range(12)]
+    big = [compile_genome(random_genome(rng, k, hidden=20, connections=150,
+                                        activations=("clamped", "tanh")))
+           for k in range(12, 20)]
+    batch = BatchedNetworks(8, 17, 6)
+    batch.preload(small)
+    for k in range(8):
+        batch.set(k, small[k])
+    x = random_inputs(rng, 8, 17)
+    loaded = list(small[:8])
+
+    def check():
+        y = batch.activate(x)
+        for k, net in enumerate(loaded):
+            assert (bits(y[k]) == bits(FeedForwardNetwork(net).activate(x[k].tolist()))).all()
+
+    check()
+    batch.preload(big)            # grows the layout under the loaded slots
+    check()
+    for k in (1, 4, 6):
+        batch.set(k, big[k])
+        loaded[k] = big[k]
+    check()
+    batch.set(2, small[11])       # packed for the old layout: re-packed on the way in
+    loaded[2] = small[11]
+    check()

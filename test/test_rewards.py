@@ -172,3 +172,19 @@ def test_not_a_walker():
                                            "type='plane' size='1 1 1'/></worldbody></mujoco>")
     with pytest.raises(ValueError, match="not a Walker2d model"):
         IndependentLeg(model, 0.01, 0.6, 0.2)
+
+
+def test_gym_reward_rows_are_one_action_at_a_time():
+    """The batched reward reduces each row as gymnasium reduces its one action."""
+    rng = np.random.default_rng(2)
+    n = 5000
+    gym = GymReward(0.008, (0.8, 2.0), (-1.0, 1.0))
+    action = rng.normal(size=(n, 6)) * rng.choice([1e-3, 1.0, 30.0, 1e5], size=(n, 1))
+    qpos = rng.normal(size=(n, 9))
+    x_before = rng.normal(size=n)
+    healthy = gym.healthy(qpos)
+    many = gym(x_before, qpos, action, healthy)
+    for i in range(n):
+        forward = 1.0 * ((qpos[i, 0] - x_before[i]) / 0.008)
+        want = (forward + bool(healthy[i]) * 1.0) - 1e-3 * np.sum(np.square(action[i]))
+        assert np.float64(many[i]).tobytes() == np.float64(want).tobytes(), i

@@ -33,9 +33,10 @@ class CompiledNetwork:
     of output node j.
     """
 
-    __slots__ = ("key", "num_inputs", "num_outputs", "nodes", "levels", "outputs")
+    __slots__ = ("key", "num_inputs", "num_outputs", "nodes", "levels", "outputs", "_rows")
 
     def __init__(self, key, num_inputs, num_outputs, nodes, levels, outputs):
+        self._rows = None   # BatchedNetworks' packed rows, and the layout they are for
         self.key = key
         self.num_inputs = num_inputs
         self.num_outputs = num_outputs
@@ -212,118 +213,149 @@ _AGG_CODE = {a: i for i, a in enumerate(_AGG_NAMES)}
 _PRODUCT, _MAX, _MIN, _MEAN = (_AGG_CODE[a] for a in ("product", "max", "min", "mean"))
 
 
-class _Pack:
-    """A network in the batched evaluator's terms, independent of any batch's capacities.
+class _Packed:
+    """Networks in the batched evaluator's terms, vectorised over all of them at once (a
+    generation packs in a few dozen numpy calls, not a few dozen per network).
 
-    Within a level, nodes are sorted by decreasing number of terms, so that the nodes having
-    a term of rank r are a prefix j < counts[l][r]: a rank's terms then need only as many
-    positions as the level's nodes that have that many terms.
+    Within a level, a network's nodes are sorted by decreasing number of terms, so that the
+    nodes having a term of rank r are a prefix j < count: a rank's terms then need only as
+    many positions as there are nodes with that many terms. `widths[l]` and `counts[l, r]`
+    are the most nodes per level and terms per (level, rank) any of the networks needs.
     """
 
-    __slots__ = ("widths", "counts", "t_lvl", "t_rank", "t_j", "t_col", "t_w",
-                 "n_lvl", "n_j", "n_col", "n_bias", "n_resp", "n_code", "out_col")
-
-    def __init__(self, net: CompiledNetwork):
-        nin, nodes, n = net.num_inputs, net.nodes, len(net.nodes)
-        deg = np.fromiter((len(node[5]) for node in nodes), np.intp, n)
-        lvl = np.array(net.levels, np.intp) - 1
-        order = np.lexsort((-deg, lvl))          # by level, then by decreasing degree
-        in_order = lvl[order]
-        self.n_j = np.empty(n, np.intp)
-        self.n_j[order] = np.arange(n) - np.searchsorted(in_order, in_order)
-        self.n_lvl = lvl
-        t_node = np.repeat(np.arange(n), deg)
-        self.t_rank = np.arange(len(t_node)) - np.repeat(np.cumsum(deg) - deg, deg)
-        self.t_lvl = lvl[t_node]
-        self.t_j = self.n_j[t_node]
-        # value index v of the compiled network is column v (an input) or v + 2 (a node,
+    def __init__(self, nets: Sequence[CompiledNetwork], nin: int):
+        G = len(nets)
+        n_per = np.fromiter((len(net.nodes) for net in nets), np.intp, G)
+        nodes = [node for net in nets for node in net.nodes]
+        N = len(nodes)
+        self.net = np.repeat(np.arange(G), n_per)
+        self.lvl = np.fromiter(chain.from_iterable(net.levels for net in nets), np.intp, N) - 1
+        self.deg = np.fromiter((len(node[5]) for node in nodes), np.intp, N)
+        L, R = int(self.lvl.max()) + 1, int(self.deg.max())
+        order = np.lexsort((-self.deg, self.lvl, self.net))
+        group = (self.net * L + self.lvl)[order]
+        first = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+        self.j = np.empty(N, np.intp)
+        self.j[order] = np.arange(N) - np.repeat(first, np.diff(np.r_[first, N]))
+        self.local = np.arange(N) - np.repeat(np.cumsum(n_per) - n_per, n_per)
+        t_node = np.repeat(np.arange(N), self.deg)
+        T = len(t_node)
+        self.t_rank = np.arange(T) - np.repeat(np.cumsum(self.deg) - self.deg, self.deg)
+        self.t_net, self.t_lvl, self.t_j = self.net[t_node], self.lvl[t_node], self.j[t_node]
+        # value index v of a compiled network is column v (an input) or v + 2 (a node,
         # after the two constant columns)
-        self.t_col = np.fromiter(chain.from_iterable(node[5] for node in nodes), np.intp,
-                                 len(t_node))
+        self.t_col = np.fromiter(chain.from_iterable(node[5] for node in nodes), np.intp, T)
         self.t_col += (self.t_col >= nin) * 2
-        self.t_w = np.fromiter(chain.from_iterable(node[6] for node in nodes), np.float64,
-                               len(t_node))
-        self.n_col = np.arange(nin + 2, nin + 2 + n, dtype=np.intp)
-        self.n_bias = np.fromiter((node[1] for node in nodes), np.float64, n)
-        self.n_resp = np.fromiter((node[2] for node in nodes), np.float64, n)
-        self.n_code = np.array([_ACT_CODE[node[3]] for node in nodes] +
-                               [_AGG_CODE[node[4]] for node in nodes], np.intp)
-        self.n_code = np.concatenate((self.n_code, deg))
-        self.out_col = np.array([o if o < nin else o + 2 for o in net.outputs], np.intp)
-        depth = net.depth
-        self.widths = np.bincount(lvl, minlength=depth).tolist()
-        rmax = int(deg.max()) if n else 0
-        per_rank = np.bincount(self.t_lvl * rmax + self.t_rank,
-                               minlength=depth * rmax).reshape(depth, rmax).tolist()
-        self.counts = [[c for c in row if c] for row in per_rank]
+        self.t_w = np.fromiter(chain.from_iterable(node[6] for node in nodes), np.float64, T)
+        self.bias = np.fromiter((node[1] for node in nodes), np.float64, N)
+        self.resp = np.fromiter((node[2] for node in nodes), np.float64, N)
+        self.act = np.fromiter((_ACT_CODE[node[3]] for node in nodes), np.intp, N)
+        self.agg = np.fromiter((_AGG_CODE[node[4]] for node in nodes), np.intp, N)
+        self.out_col = np.array([net.outputs for net in nets], np.intp)
+        self.out_col += (self.out_col >= nin) * 2
+        self.widths = np.bincount(self.net * L + self.lvl, minlength=G * L).reshape(G, L).max(0)
+        counts = np.bincount((self.t_net * L + self.t_lvl) * R + self.t_rank,
+                             minlength=G * L * R).reshape(G, L, R)
+        self.counts = counts.max(0)
+        self.nodes = int(n_per.max())
+        # What a step plan must provide for each network: its ranks per level, and its one
+        # activation (-1 if it mixes several, or uses other aggregations than sum).
+        starts = np.cumsum(n_per) - n_per
+        lo, hi = np.minimum.reduceat(self.act, starts), np.maximum.reduceat(self.act, starts)
+        single = np.where((lo == hi) & (np.maximum.reduceat(self.agg, starts) == 0), lo, -1)
+        depth = np.maximum.reduceat(self.lvl, starts) + 1
+        self.needs = [(int(a), tuple(r[:d])) for a, r, d in
+                      zip(single.tolist(), (counts > 0).sum(2).tolist(), depth.tolist())]
 
 
 class _Layout:
-    """Capacities and where everything sits in a slot's three rows.
+    """Capacities, and where everything sits in a slot's three rows.
 
-    idx row: every level's terms (rank-major: rank r of level l is `widths[l][r]` positions
-    from `term_off[l][r]`), then every level's node destinations (`node_off[l]` + j), then
-    the outputs. float row: the weights at the terms' positions, then biases and responses
-    at the nodes'. code row: activation, aggregation and term count per node position.
+    idx row: every level's terms (rank-major: rank r of level l has `ranks[l, r]` positions
+    from `term_off[l, r]`), then every level's node destinations (`node_off[l]` + j), then
+    the outputs. float row: the weights at the terms' positions, then the biases and the
+    responses at the nodes'. code row: activation, aggregation and term count per node.
+    Two layouts with equal capacities have equal `key`s, so rows packed for one suit both.
     """
 
-    def __init__(self, nodes: list[int], widths: list[list[int]], num_outputs: int):
-        self.nodes, self.widths = nodes, widths   # per level: node capacity, per-rank widths
-        self.levels = []      # per level: (term start, per-rank offsets, node start, nodes)
-        t = 0
-        rmax = max(len(w) for w in widths)
-        self.term_off = np.zeros((len(widths), rmax), np.intp)
-        for l, ws in enumerate(widths):
-            offs = [t + sum(ws[:r]) for r in range(len(ws))]
-            self.term_off[l, :len(ws)] = offs
-            self.levels.append([t, offs, 0, nodes[l]])
-            t += sum(ws)
-        self.terms = t
-        self.total_nodes = sum(nodes)
-        self.node_off = np.cumsum([0] + nodes[:-1]).astype(np.intp)
-        for l, lev in enumerate(self.levels):
-            lev[2] = int(self.node_off[l])
-        self.idx_size = t + self.total_nodes + num_outputs
-        self.f_size = t + 2 * self.total_nodes
-        self.code_size = 3 * self.total_nodes
+    def __init__(self, nodes: np.ndarray, ranks: np.ndarray, columns: int, nin: int,
+                 nout: int):
+        self.nodes, self.ranks, self.columns = nodes, ranks, columns   # [L], [L, R], int
+        self.nin = nin
+        self.key = (tuple(nodes.tolist()), tuple(map(tuple, ranks.tolist())), columns)
+        # A level's terms: first one position that no network uses (weight 0.0 times the
+        # 0.0 column: the exact zero a step pads its rank x node rectangle with), then rank
+        # after rank.
+        sizes = ranks.sum(1) + 1
+        start = np.cumsum(sizes) - sizes
+        within = 1 + np.cumsum(ranks, axis=1) - ranks
+        self.term_off = start[:, None] + within
+        self.terms = T = int(sizes.sum())
+        self.node_off = np.cumsum(nodes) - nodes
+        self.total_nodes = N = int(nodes.sum())
+        self.levels = [(int(start[l]), [(int(o), int(w)) for o, w in zip(within[l], ranks[l])
+                                        if w], int(self.node_off[l]), int(nodes[l]))
+                       for l in range(len(nodes))]
+        self.idx_tmpl = np.full(T + N + nout, nin + BatchedNetworks._ZERO, np.intp)
+        self.idx_tmpl[T:T + N] = nin + BatchedNetworks._TRASH
+        self.f_size, self.code_size = T + 2 * N, 3 * N
 
-    def fits(self, pack: _Pack) -> bool:
-        if len(pack.widths) > len(self.nodes):
+    def fits(self, p: _Packed) -> bool:
+        L, R = p.counts.shape
+        if L > len(self.nodes) or p.nodes > self.columns:
             return False
-        for have, need, hw, nc in zip(self.nodes, pack.widths, self.widths, pack.counts):
-            if need > have or len(nc) > len(hw) or any(c > h for c, h in zip(nc, hw)):
-                return False
-        return True
+        have = np.zeros((L, max(R, self.ranks.shape[1])), np.intp)
+        have[:, :self.ranks.shape[1]] = self.ranks[:L]
+        return bool((p.widths <= self.nodes[:L]).all() and (p.counts <= have[:, :R]).all())
 
-    def grown(self, pack: _Pack, num_outputs: int) -> "_Layout":
-        """Room for `pack` too, with headroom, so that a population that slowly grows
+    def grown(self, p: _Packed, nin: int, nout: int) -> "_Layout":
+        """Room for `p` too, with headroom, so that a population that slowly grows
         re-packs rarely."""
-        more = lambda have, need: have if need <= have else need + need // 2
-        L = max(len(self.nodes), len(pack.widths))
-        nodes, widths = [], []
-        for l in range(L):
-            hn = self.nodes[l] if l < len(self.nodes) else 0
-            hw = self.widths[l] if l < len(self.widths) else []
-            nn = pack.widths[l] if l < len(pack.widths) else 0
-            nw = pack.counts[l] if l < len(pack.counts) else []
-            R = max(len(hw), len(nw))
-            hw, nw = hw + [0] * (R - len(hw)), nw + [0] * (R - len(nw))
-            nodes.append(max(1, more(hn, nn)))
-            widths.append([min(more(h, n), nodes[-1]) for h, n in zip(hw, nw)] or [1])
-        return _Layout(nodes, widths, num_outputs)
+        L = max(len(self.nodes), p.counts.shape[0])
+        R = max(self.ranks.shape[1], p.counts.shape[1])
+        pad = lambda a, shape: np.pad(a, [(0, n - m) for n, m in zip(shape, a.shape)])
+        more = lambda have, need: np.where(need > have, need + need // 2, have)
+        nodes = np.maximum(more(pad(self.nodes, (L,)), pad(p.widths, (L,))), 1)
+        ranks = np.minimum(more(pad(self.ranks, (L, R)), pad(p.counts, (L, R))),
+                           nodes[:, None])
+        columns = self.columns if p.nodes <= self.columns else p.nodes + p.nodes // 2
+        return _Layout(nodes, ranks, columns, nin, nout)
+
+    def rows(self, p: _Packed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The three rows of every packed network, [G, ...] each (indices without the
+        slot's offset)."""
+        G = len(p.out_col)
+        T, N = self.terms, self.total_nodes
+        tpos = self.term_off[p.t_lvl, p.t_rank] + p.t_j
+        npos = self.node_off[p.lvl] + p.j
+        idx = np.repeat(self.idx_tmpl[None], G, axis=0)
+        idx[p.t_net, tpos] = p.t_col
+        idx[p.net, T + npos] = self.nin + 2 + p.local
+        idx[:, T + N:] = p.out_col
+        f = np.zeros((G, self.f_size))
+        f[p.t_net, tpos] = p.t_w
+        f[p.net, T + npos] = p.bias
+        f[p.net, T + N + npos] = p.resp
+        code = np.zeros((G, self.code_size), np.intp)
+        code[p.net, npos] = p.act
+        code[p.net, N + npos] = p.agg
+        code[p.net, 2 * N + npos] = p.deg
+        return idx, f, code
 
 
 class BatchedNetworks:
     """K networks evaluated together, one per slot, bit-identical to FeedForwardNetwork.
 
     Why this layout: a rollout loads a new network into a slot the moment that slot's
-    episode ends (early in evolution, several slots every step), so loading must touch
-    nothing but that slot, and a step must cost a number of numpy calls independent of K.
+    episode ends (early in evolution, several slots every step), so loading must be cheap
+    and touch nothing but that slot, and a step must cost a number of numpy calls
+    independent of K.
 
     - Values live in one matrix [K, C]: the inputs, a constant 0.0 column, a scratch
       column, then the slot's nodes in evaluation order.
     - A slot's whole network is three fixed-size rows (indices, floats, codes; see
-      _Layout), so loading it is a few vectorised writes into that slot's rows.
+      _Layout). `preload` packs many networks' rows at once, vectorised, and caches them on
+      the networks; `set` then copies three rows.
     - Nodes are grouped by level (depth), the unit of parallelism: per level, a step does
       one gather of every term of every slot, one multiply, one add per rank (term r of
       every node at once: the sequential sum, elementwise across slots and nodes), the
@@ -332,8 +364,8 @@ class BatchedNetworks:
       to a sum that started at +0.0 changes no bit (such a sum is never -0.0). Unused node
       positions write to the scratch column. Aggregations other than sum are computed with
       masks over the real terms, in the order the scalar code uses.
-    - Capacities grow, with headroom, when a network does not fit, re-packing every slot
-      once; the levels and ranks a step processes follow the networks loaded now.
+    - Capacities grow, with headroom, when a network does not fit, re-packing the loaded
+      slots once; the levels and ranks a step processes follow the networks loaded now.
 
     `overflow[k]` turns True when a reference activation raised OverflowError in slot k
     (`square`/`cube` of a huge value, where the scalar code raises too); that slot's outputs
@@ -346,90 +378,112 @@ class BatchedNetworks:
         if slots < 1:
             raise ValueError("slots must be >= 1")
         self.slots, self.num_inputs, self.num_outputs = slots, num_inputs, num_outputs
-        self._loaded: list[_Pack | None] = [None] * slots
+        self._loaded: list[CompiledNetwork | None] = [None] * slots
         self.overflow = np.zeros(slots, bool)
-        self._allocate(_Layout([num_outputs], [[num_outputs]], num_outputs), columns=8)
+        self._allocate(_Layout(np.array([num_outputs]), np.array([[num_outputs]]), 8,
+                               num_inputs, num_outputs))
 
-    def _allocate(self, lay: _Layout, columns: int) -> None:
+    def _allocate(self, lay: _Layout) -> None:
         K, nin = self.slots, self.num_inputs
         self._lay = lay
-        self._ncols = C = nin + 2 + columns
+        C = nin + 2 + lay.columns
         self._values = np.zeros((K, C))
         self._flat = self._values.reshape(-1)
         self._base = np.arange(K, dtype=np.intp) * C
         T, N = lay.terms, lay.total_nodes
-        tmpl = np.full(lay.idx_size, nin + self._ZERO, np.intp)
-        tmpl[T:T + N] = nin + self._TRASH
-        self._idx_tmpl = tmpl
-        self._idx = tmpl + self._base[:, None]
+        self._idx = lay.idx_tmpl + self._base[:, None]
         self._f = np.zeros((K, lay.f_size))
         self._code = np.zeros((K, lay.code_size), np.intp)
+        self._loads = 0
         self._views = []
-        for (t0, offs, n0, J), ws in zip(lay.levels, lay.widths):
-            t1 = t0 + sum(ws)
+        for t0, ranks, n0, J in lay.levels:
+            t1 = t0 + 1 + sum(w for _, w in ranks)
             self._views.append((
-                self._idx[:, t0:t1], self._f[:, t0:t1], [(o - t0, w) for o, w in zip(offs, ws)],
-                self._idx[:, T + n0:T + n0 + J],
+                self._idx[:, t0:t1], self._f[:, t0:t1], ranks, self._idx[:, T + n0:T + n0 + J],
                 self._f[:, T + n0:T + n0 + J], self._f[:, T + N + n0:T + N + n0 + J],
                 self._code[:, n0:n0 + J], self._code[:, N + n0:N + n0 + J],
                 self._code[:, 2 * N + n0:2 * N + n0 + J]))
         self._plan = None
 
     # ------------------------------------------------------------------ loading
+    def preload(self, nets: Sequence[CompiledNetwork]) -> None:
+        """Pack `nets` for this batch in one go, so that loading each later is cheap."""
+        key = self._lay.key
+        todo = list({id(n): n for n in nets if n._rows is None or n._rows[0] != key}.values())
+        if not todo:
+            return
+        for net in todo:
+            if net.num_inputs != self.num_inputs or net.num_outputs != self.num_outputs:
+                raise GenomeError(f"network {net.key}: {net.num_inputs} inputs and "
+                                  f"{net.num_outputs} outputs, the batch has "
+                                  f"{self.num_inputs} and {self.num_outputs}")
+        packed = _Packed(todo, self.num_inputs)
+        if not self._lay.fits(packed):
+            self._allocate(self._lay.grown(packed, self.num_inputs, self.num_outputs))
+            loaded = [(k, n) for k, n in enumerate(self._loaded) if n is not None]
+            self.preload(todo + [n for _, n in loaded])
+            for k, net in loaded:
+                self._write(k, net)
+            return
+        idx, f, code = self._lay.rows(packed)
+        for i, net in enumerate(todo):
+            net._rows = (self._lay.key, idx[i], f[i], code[i], packed.needs[i])
+
     def set(self, slot: int, net: CompiledNetwork | None) -> None:
         """Load `net` into `slot`; None empties it (its outputs read 0.0)."""
         self.overflow[slot] = False
-        self._plan = None
+        self._loaded[slot] = net
         if net is None:
-            self._loaded[slot] = None
-            self._idx[slot] = self._idx_tmpl + self._base[slot]
+            np.add(self._lay.idx_tmpl, self._base[slot], out=self._idx[slot])
             self._f[slot] = 0.0
             self._code[slot] = 0
             return
-        if net.num_inputs != self.num_inputs or net.num_outputs != self.num_outputs:
-            raise GenomeError(f"network {net.key}: {net.num_inputs} inputs and "
-                              f"{net.num_outputs} outputs, the batch has {self.num_inputs} "
-                              f"and {self.num_outputs}")
-        pack = _Pack(net)
-        self._loaded[slot] = pack
-        if not self._lay.fits(pack) or len(net.nodes) + 2 + self.num_inputs > self._ncols:
-            self._allocate(self._lay.grown(pack, self.num_outputs),
-                           max(self._ncols - self.num_inputs - 2, len(net.nodes) * 3 // 2))
-            for k, p in enumerate(self._loaded):
-                if p is not None:
-                    self._write(k, p)
-        else:
-            self._write(slot, pack)
+        if net._rows is None or net._rows[0] != self._lay.key:
+            self.preload([net])
+        self._write(slot, net)
+        self._loads += 1
+        if self._plan is not None and not self._plan_fits(net._rows[4]):
+            self._plan = None
 
-    def _write(self, slot: int, p: _Pack) -> None:
-        lay = self._lay
-        T, N = lay.terms, lay.total_nodes
-        base = self._base[slot]
-        tpos = lay.term_off[p.t_lvl, p.t_rank] + p.t_j
-        npos = lay.node_off[p.n_lvl] + p.n_j
-        idx, f, code = self._idx[slot], self._f[slot], self._code[slot]
-        np.add(self._idx_tmpl, base, out=idx)
-        idx[tpos] = p.t_col + base
-        idx[T + npos] = p.n_col + base
-        idx[T + N:] = p.out_col + base
-        f[:] = 0.0
-        f[tpos] = p.t_w
-        f[T + npos] = p.n_bias
-        f[T + N + npos] = p.n_resp
-        code[:] = 0
-        code[np.concatenate((npos, npos + N, npos + 2 * N))] = p.n_code
+    def _plan_fits(self, needs: tuple[int, tuple[int, ...]]) -> bool:
+        """Can the current plan evaluate a network with these needs exactly? It can if it
+        covers its levels and ranks and applies its one activation to whole levels. A plan
+        wider or deeper than the networks need costs some work but is still exact (zero
+        terms, scratch writes), so it is kept until `slots` loads have passed, then rebuilt
+        to follow what is loaded."""
+        act, ranks = needs
+        plan_act, plan_ranks = self._plan_shape
+        return (act >= 1 and self._loads < self.slots and len(ranks) <= len(plan_ranks) and
+                all(r <= p for r, p in zip(ranks, plan_ranks)) and
+                all(a == act for a in plan_act[:len(ranks)]))
+
+    def _write(self, slot: int, net: CompiledNetwork) -> None:
+        _, idx, f, code, _ = net._rows
+        np.add(idx, self._base[slot], out=self._idx[slot])
+        self._f[slot] = f
+        self._code[slot] = code
 
     def _make_plan(self) -> list:
         """What a step does at each level given the networks loaded now. Built lazily, so
-        that several loads between two steps cost one rebuild."""
-        plan = []
+        that several loads between two steps cost one rebuild, and kept while the networks
+        loaded since fit it (see _plan_fits). `_plan_shape` records, per level, the one
+        activation code applied to the whole level (1: identity, nothing applied; -1:
+        several, or other aggregations than sum) and the ranks covered."""
+        plan, plan_act, plan_ranks = [], [], []
+        self._loads = 0
         for src, w, ranks, dst, bias, resp, act, agg, nterms in self._views:
             counts = np.bincount(act.reshape(-1), minlength=len(_ACT_NAMES))
             if not counts[1:].any():
                 break  # deeper than every loaded network
             R = int(nterms.max())
             ranks = ranks[:R]
-            end = ranks[-1][0] + ranks[-1][1] if R else 0
+            end = ranks[-1][0] + ranks[-1][1] if R else 1
+            # where term (rank r, node j) sits in the level's terms; 0, the zero term, past
+            # a rank's last node (or for a level whose nodes have no terms at all)
+            J = dst.shape[1]
+            rect = np.zeros((max(R, 1), J), np.intp)
+            for r, (o, n) in enumerate(ranks):
+                rect[r, :n] = np.arange(o, o + n)
             present = [c for c in range(2, len(_ACT_NAMES)) if counts[c]]
             acts = []
             for code in present:
@@ -442,7 +496,11 @@ class BatchedNetworks:
                 flat_agg = agg.reshape(-1)
                 aggs = (nterms, ranks, [(int(c), np.flatnonzero(flat_agg == c))
                                         for c in np.unique(flat_agg) if c])
-            plan.append((src[:, :end], w[:, :end], ranks, dst, bias, resp, acts, aggs))
+            plan.append((src[:, :end], w[:, :end], rect, dst, bias, resp, acts, aggs))
+            plan_ranks.append(R)
+            plan_act.append(-1 if aggs is not None or any(w is not None for _, w in acts) or
+                            (acts and counts[1]) else _ACT_CODE[acts[0][0]] if acts else 1)
+        self._plan_shape = (plan_act, plan_ranks)
         return plan
 
     # ------------------------------------------------------------------ evaluation
@@ -456,16 +514,19 @@ class BatchedNetworks:
     def _activate(self, inputs: np.ndarray) -> np.ndarray:
         flat = self._flat
         self._values[:, :self.num_inputs] = inputs
-        for src, w, ranks, dst, bias, resp, acts, aggs in self._plan:
+        for src, w, rect, dst, bias, resp, acts, aggs in self._plan:
             terms = flat.take(src)
             np.multiply(w, terms, out=terms)
-            z = np.zeros(dst.shape)
-            for o, n in ranks:   # the sequential sum from 0.0, one rank at a time
-                part = z[:, :n]
-                np.add(part, terms[:, o:o + n], out=part)
+            # The sequential sum from 0.0, elementwise over slots and nodes: accumulate is
+            # out[r] = out[r - 1] + t[r] by definition, one rank after the other.
+            ranked = terms[:, rect]                       # [K, R, J]
+            first = ranked[:, 0]
+            np.add(first, 0.0, out=first)                 # 0.0 + t0: -0.0 becomes 0.0
+            np.add.accumulate(ranked, axis=1, out=ranked)
+            z = ranked[:, -1]
             if aggs is not None:
                 z = _other_aggregations(z, terms, *aggs)
-            np.multiply(resp, z, out=z)
+            z = np.multiply(resp, z)
             np.add(bias, z, out=z)
             for name, where in acts:
                 if where is None:
@@ -475,7 +536,7 @@ class BatchedNetworks:
                     zf[where] = (_VECTOR[name](zf[where]) if name in _VECTOR else
                                  self._elementwise(name, zf[where], where, z.shape[1]))
             flat[dst] = z
-        return flat.take(self._idx[:, self._lay.idx_size - self.num_outputs:])
+        return flat.take(self._idx[:, len(self._lay.idx_tmpl) - self.num_outputs:])
 
     def _elementwise(self, name: str, z: np.ndarray, where: np.ndarray, width: int):
         f = ACTIVATIONS[name]

@@ -15,8 +15,9 @@ with physics, that halves what the Python costs in wall time.
 """
 from __future__ import annotations
 
+import collections
 import os
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from typing import Callable, Sequence
 
 import mujoco
@@ -33,6 +34,11 @@ from .seeds import initial_state
 
 Job = tuple[Genome, int]   # a genome and its episode seed
 
+# MjData fields of the mjSTATE_INTEGRATION components, in mjtState order
+_STATE_FIELDS = ("time", "qpos", "qvel", "act", "history", "qacc_warmstart", "ctrl",
+                 "qfrc_applied", "xfrc_applied", "eq_active", "mocap_pos", "mocap_quat",
+                 "userdata", "plugin_state", "plastic")
+
 
 class _Lane:
     """Slots simulated by one Batch, with their networks, rewards and episode counters."""
@@ -43,6 +49,15 @@ class _Lane:
         self.init_qpos, self.init_qvel = init_qpos, init_qvel
         self.batch = mjbatch.Batch(model, slots, nthread=threads)
         bind = self.batch.bind
+        # A fresh state row, field by field, to reset slots by writing it back: the same
+        # as Batch.reset (mj_resetData), as one vectorised write per field, without the
+        # per-call validation that costs more than the reset itself.
+        self.batch.reset()
+        self._fresh = [(bind(f), bind(f)[0].copy()) for f in _STATE_FIELDS if bind(f)[0].size]
+        if sum(f.size for _, f in self._fresh) != mujoco.mj_stateSize(
+                model, mujoco.mjtState.mjSTATE_INTEGRATION):
+            raise RuntimeError("this MuJoCo's integration state has components "
+                               f"{_STATE_FIELDS} does not cover")
         self.qpos, self.qvel, self.ctrl = bind("qpos"), bind("qvel"), bind("ctrl")
         self.xanchor, self.geom_xpos, self.geom_xmat = (bind("xanchor"), bind("geom_xpos"),
                                                         bind("geom_xmat"))
@@ -72,12 +87,14 @@ class _Lane:
         """Begin episodes: (slot, job index, compiled network, seed) each."""
         if starts:
             ids = np.array([s[0] for s in starts])
-            self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+            for field, fresh in self._fresh:
+                field[ids] = fresh
+            noise = self.episode.reset_noise_scale
             for slot, job, net, seed in starts:
                 self.nets.set(slot, net)
                 self.key[slot] = net.key
-                self.qpos[slot], self.qvel[slot] = initial_state(
-                    seed, self.init_qpos, self.init_qvel, self.episode.reset_noise_scale)
+                self.qpos[slot], self.qvel[slot] = initial_state(seed, self.init_qpos,
+                                                                 self.init_qvel, noise)
                 self.job[slot] = job
                 self.errors.pop(slot, None)
             self.leg.reset_many(ids, self.qpos)
@@ -179,36 +196,22 @@ class BatchEvaluator:
         whose network overflows or simulation fails, gets an Evaluation with `error` set
         (fitness -inf); the others are unaffected. `progress(n)` is told of every n
         evaluations completed (e.g. a tqdm bar's `update`)."""
-        results: list[Evaluation | None] = [None] * len(jobs)
-        pending = iter(range(len(jobs)))
+        queue = _Queue(jobs, [lane.nets for lane in self._lanes], progress)
 
         def fill(lane: _Lane, free: list[int]) -> None:
-            starts, errors = [], 0
+            starts = []
             for slot in free:
-                for i in pending:
-                    genome, seed = jobs[i]
-                    try:
-                        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-                            raise GenomeError(f"episode seed {seed!r} is not an int >= 0")
-                        net = compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS)
-                    except GenomeError as exc:
-                        results[i] = failed(genome.key, str(exc))
-                        errors += 1
-                        continue
-                    starts.append((slot, i, net, seed))
+                job = queue.next()
+                if job is None:
                     break
+                starts.append((slot, *job))
             lane.start(starts)
-            if progress is not None and errors:
-                progress(errors)
 
         def finish(lane: _Lane) -> None:
             ended = lane.account()
-            for slot, i, result in ended:
-                results[i] = result
             if ended:
+                queue.record([(i, result) for _, i, result in ended])
                 fill(lane, [slot for slot, _, _ in ended])
-                if progress is not None:
-                    progress(len(ended))
 
         for lane in self._lanes:
             fill(lane, list(range(lane.slots)))
@@ -219,22 +222,62 @@ class BatchEvaluator:
                 lane.physics()
                 finish(lane)
         else:
+            # Lanes are independent but for the job queue: serve whichever finishes first,
+            # so that a lane with cheaper physics this step never waits for the other.
             running = {}
             for lane in self._lanes:
                 if lane.busy:
                     lane.act()
-                    running[id(lane)] = self._pool.submit(lane.physics)
+                    running[self._pool.submit(lane.physics)] = lane
             while running:
-                for lane in self._lanes:
-                    future = running.pop(id(lane), None)
-                    if future is None:
-                        continue
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    lane = running.pop(future)
                     future.result()
                     finish(lane)
                     if lane.busy:
                         lane.act()
-                        running[id(lane)] = self._pool.submit(lane.physics)
-        return results
+                        running[self._pool.submit(lane.physics)] = lane
+        return queue.results
+
+
+class _Queue:
+    """The jobs of one evaluate() call: compiled a chunk at a time, just ahead of need, and
+    preloaded into every lane's networks in one vectorised pack per chunk."""
+
+    CHUNK = 256
+
+    def __init__(self, jobs: Sequence[Job], nets: list[BatchedNetworks],
+                 progress: Callable[[int], object] | None):
+        self.jobs, self.nets, self.progress = jobs, nets, progress
+        self.results: list[Evaluation | None] = [None] * len(jobs)
+        self.ready: collections.deque = collections.deque()
+        self.compiled = 0
+
+    def next(self) -> tuple[int, object, int] | None:
+        """(job index, compiled network, seed) of the next job to run, or None."""
+        while not self.ready and self.compiled < len(self.jobs):
+            chunk = range(self.compiled, min(len(self.jobs), self.compiled + self.CHUNK))
+            self.compiled = chunk.stop
+            failures = []
+            for i in chunk:
+                genome, seed = self.jobs[i]
+                try:
+                    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+                        raise GenomeError(f"episode seed {seed!r} is not an int >= 0")
+                    self.ready.append((i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS), seed))
+                except GenomeError as exc:
+                    failures.append((i, failed(genome.key, str(exc))))
+            for nets in self.nets:
+                nets.preload([net for _, net, _ in self.ready])
+            self.record(failures)
+        return self.ready.popleft() if self.ready else None
+
+    def record(self, done: list[tuple[int, Evaluation]]) -> None:
+        for i, result in done:
+            self.results[i] = result
+        if done and self.progress is not None:
+            self.progress(len(done))
 
 
 def evaluate_batch(jobs: Sequence[Job], episode: EpisodeConfig, slots: int = 64,

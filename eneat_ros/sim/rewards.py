@@ -61,6 +61,11 @@ class IndependentLeg:
                              "and zero margins")
         self._radius = model.geom_size[self._feet, 0].copy()
         self._half = model.geom_size[self._feet, 1].copy()
+        # columns of the per-simulation rows of xanchor [njnt * 3], geom_xpos [ngeom * 3]
+        # and geom_xmat [ngeom * 9]: one gather each per step
+        self._heights = [3 * j + 2 for j in [self._hip] + self._knees]   # hip, knees z
+        self._foot_xz = [3 * g + c for g in self._feet for c in (0, 2)]   # rx, rz, lx, lz
+        self._foot_axis = [9 * g + 8 for g in self._feet]                # capsule axis z
         self.th_r, self.th_l = th_r, th_l
         self._two_var = 2.0 * lope_sigma * lope_sigma
         self.left, self.right, self._x = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -75,35 +80,41 @@ class IndependentLeg:
     def step_many(self, qpos: np.ndarray, xanchor: np.ndarray, geom_xpos: np.ndarray,
                   geom_xmat: np.ndarray) -> None:
         """Credit one control step to every simulation (arrays [n, ...] as MjData's)."""
-        x = qpos[:, 0]
-        delta = x - self._x
-        self._x[:] = x
-        feet = geom_xpos[:, self._feet]              # [n, 2, 3]
-        foot_x, foot_z = feet[:, :, 0], feet[:, :, 2]
-        hip = xanchor[:, self._hip, 2]
-        low = (xanchor[:, self._knees, 2] < hip[:, None]) & (foot_z < hip[:, None])
-        on_floor = self.feet_on_floor(geom_xpos, geom_xmat).any(axis=1)
-        ok = (delta > 0.0) & on_floor & low.all(axis=1)
-        idx = np.flatnonzero(ok)
+        delta = qpos[:, 0] - self._x
+        self._x[:] = qpos[:, 0]
+        forward = np.flatnonzero(delta > 0.0)
+        if not len(forward):      # no torso advanced: nothing to credit (falls, mostly)
+            return
+        n = len(qpos)
+        heights = xanchor.reshape(n, -1)[forward[:, None], self._heights]   # [m, 3]
+        feet = geom_xpos.reshape(n, -1)[forward[:, None], self._foot_xz]    # [m, 4]
+        axis = geom_xmat.reshape(n, -1)[forward[:, None], self._foot_axis]  # [m, 2]
+        hip = heights[:, :1]
+        low = (heights[:, 1:] < hip).all(1) & (feet[:, 1::2] < hip).all(1)
+        ok = low & self._on_floor(feet[:, 1::2], axis).any(1)
+        idx = forward[ok]
         if not len(idx):
             return
-        left_x, right_x = foot_x[idx, 1], foot_x[idx, 0]
+        right_x, left_x = feet[ok, 0], feet[ok, 2]
         lope = np.abs(left_x - right_x)
         err = lope - self.th_l
         expo = -(err * err) / self._two_var
-        weight = np.array([math.exp(v) for v in expo.tolist()])
+        weight = np.fromiter(map(math.exp, expo.tolist()), np.float64, len(expo))
         r = lope * weight * np.minimum(delta[idx], self.th_r)
         front = left_x > right_x
         self.left[idx[front]] += r[front]
         self.right[idx[~front]] += r[~front]
 
+    def _on_floor(self, foot_z: np.ndarray, axis_z: np.ndarray) -> np.ndarray:
+        """MuJoCo's plane-capsule test (mjc_PlaneCapsule, zero margins, the floor at z = 0):
+        a contact when an end sphere's centre, z +- axis_z * half-length, is at most a
+        radius high; the lower one is z - |axis_z * half-length|, exactly."""
+        return ~(foot_z - np.abs(axis_z * self._half) > self._radius)
+
     def feet_on_floor(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray) -> np.ndarray:
-        """[n, 2] (right, left): would MuJoCo's plane-capsule test (mjc_PlaneCapsule) make
-        a contact between the foot and the floor? It does when an end sphere of the
-        capsule reaches the plane z = 0: centre z +- (axis z * half-length) <= radius."""
-        foot_z = geom_xpos[:, self._feet, 2]
-        reach = geom_xmat[:, self._feet, 8] * self._half
-        return ~(foot_z + reach > self._radius) | ~(foot_z - reach > self._radius)
+        """[n, 2] (right, left): would MuJoCo make a contact between the foot and the
+        floor?"""
+        return self._on_floor(geom_xpos[:, self._feet, 2], geom_xmat[:, self._feet, 8])
 
     def values(self) -> np.ndarray:
         """R = L_l + L_r - |L_l - L_r| of every simulation."""
@@ -129,7 +140,8 @@ class GymReward:
         (forward_weight * ((x_after - x_before) / dt) + healthy * healthy_reward)
             - ctrl_cost_weight * sum(action ** 2)
 
-    with the sum sequential over the action's elements, as `np.sum` does for so few.
+    with the sum of squares taken by `np.sum` row by row, as gymnasium takes it of one
+    action (tested equal on many rows: for so few elements numpy adds them in order).
     """
 
     FORWARD_WEIGHT, CTRL_COST_WEIGHT, HEALTHY_REWARD = 1.0, 1e-3, 1.0
@@ -137,20 +149,17 @@ class GymReward:
     def __init__(self, dt: float, healthy_z: tuple[float, float],
                  healthy_angle: tuple[float, float]):
         self.dt = dt
-        self.z_min, self.z_max = healthy_z
-        self.angle_min, self.angle_max = healthy_angle
+        self._low = np.array([healthy_z[0], healthy_angle[0]])
+        self._high = np.array([healthy_z[1], healthy_angle[1]])
 
     def healthy(self, qpos: np.ndarray) -> np.ndarray:
-        z, angle = qpos[:, 1], qpos[:, 2]
-        return ((self.z_min < z) & (z < self.z_max) &
-                (self.angle_min < angle) & (angle < self.angle_max))
+        """min_z < z < max_z and min_angle < angle < max_angle, (z, angle) = qpos[1:3]."""
+        z_angle = qpos[:, 1:3]
+        return ((self._low < z_angle) & (z_angle < self._high)).all(1)
 
     def __call__(self, x_before: np.ndarray, qpos: np.ndarray, action: np.ndarray,
                  healthy: np.ndarray) -> np.ndarray:
         forward = self.FORWARD_WEIGHT * ((qpos[:, 0] - x_before) / self.dt)
         rewards = forward + healthy * self.HEALTHY_REWARD
-        square = action * action
-        total = square[:, 0].copy()
-        for i in range(1, square.shape[1]):
-            total += square[:, i]
-        return rewards - self.CTRL_COST_WEIGHT * total
+        # gymnasium: np.sum(np.square(action)) of one action; the same reduction per row
+        return rewards - self.CTRL_COST_WEIGHT * np.square(action).sum(1)

@@ -25,7 +25,8 @@ def initial_state(seed: int, init_qpos: np.ndarray, init_qvel: np.ndarray,
     then the qvel noise, uniform in [-scale, scale]; the same draws here give the same
     bits without creating an environment.
     """
-    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-    qpos = init_qpos + rng.uniform(low=-noise_scale, high=noise_scale, size=len(init_qpos))
-    qvel = init_qvel + rng.uniform(low=-noise_scale, high=noise_scale, size=len(init_qvel))
-    return qpos, qvel
+    # default_rng(seed) is Generator(PCG64(SeedSequence(seed))); uniform draws its doubles
+    # one after another, so one draw of nq + nv is the two draws of reset_model.
+    nq = len(init_qpos)
+    noise = np.random.default_rng(seed).uniform(-noise_scale, noise_scale, nq + len(init_qvel))
+    return init_qpos + noise[:nq], init_qvel + noise[nq:]

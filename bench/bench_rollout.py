@@ -1,0 +1,251 @@
+"""Rollout throughput: the batched evaluator against the physics ceiling and neat-python.
+
+Genomes drawn like an initial population (17 inputs, 6 outputs, half the input->output
+connections, clamped, weights N(0, 1)), two episode settings: terminating on a fall (early
+evolution: most episodes end within 20 to 60 steps, slots are refilled all the time) and
+not terminating (1000 steps each). Measured, in one run, each in its own process (so that
+its peak RSS is its own), best of --repeats:
+
+- ours: BatchEvaluator(slots=K, threads=all cores).evaluate(jobs), K = 64 and 256;
+- ceiling: the same MuJoCo steps by mujoco.batch.Batch alone, same threads, no networks:
+  the same initial states, episode lengths and resets, and the very controls the networks
+  gave (recorded beforehand with the reference network in a plain mj_step loop, replayed
+  with one array write per step), so that the physics is step for step ours (target: ours
+  >= 95 % of it);
+- neat-python 2.x ParallelEvaluator (all cores) with its FeedForwardNetwork and
+  gymnasium.make('Walker2d-v5'), written as its users write it, on the same genomes and
+  episode seeds (target: ours >= 1.5x); its returns are checked equal to ours.
+
+    python bench/bench_rollout.py [--repeats 2] [--write]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "test"), str(ROOT / "bench")]
+
+RUN_SEED = 1
+SETTINGS = {   # name: (episode keys, number of genomes)
+    "terminating": ({}, 1024),
+    "non-terminating, 1000 steps": ({"terminate_when_unhealthy": False, "max_steps": 1000},
+                                    96),
+}
+
+
+def jobs_for(setting: str):
+    from eneat_ros.sim.config import EpisodeConfig
+    from eneat_ros.sim.seeds import episode_seed
+    from genomes import initial_genome
+    keys, n = SETTINGS[setting]
+    rng = np.random.default_rng(0)
+    genomes = [initial_genome(rng, k) for k in range(n)]
+    return EpisodeConfig(**keys), [(g, episode_seed(RUN_SEED, g.key)) for g in genomes]
+
+
+def peak_rss_mb(who=resource.RUSAGE_SELF) -> float:
+    return resource.getrusage(who).ru_maxrss / 1024
+
+
+# ------------------------------------------------------------------------ children
+def run_ours(setting: str, slots: int) -> dict:
+    from eneat_ros.sim.batch import BatchEvaluator
+    episode, jobs = jobs_for(setting)
+    with BatchEvaluator(episode, slots=slots) as evaluator:
+        t = time.perf_counter()
+        results = evaluator.evaluate(jobs)
+        seconds = time.perf_counter() - t
+    lengths = [r.metrics["steps"] for r in results]
+    return {"seconds": seconds, "steps": sum(lengths), "rss_mb": peak_rss_mb(),
+            "lengths": lengths, "returns": [r.metrics["gym_return"] for r in results]}
+
+
+def record_controls(setting: str, path: Path) -> None:
+    """Every job's controls, step by step, from a plain mj_step loop with the reference
+    network (the same bits the batched evaluator computes), for the ceiling to replay."""
+    import mujoco
+
+    from eneat_ros.neat.network import FeedForwardNetwork
+    from eneat_ros.sim.rewards import GymReward
+    from eneat_ros.sim.rollout import make_env
+    from eneat_ros.sim.seeds import initial_state
+    episode, jobs = jobs_for(setting)
+    env = make_env(episode)
+    sim = env.unwrapped
+    model, data = sim.model, mujoco.MjData(sim.model)
+    health = GymReward(sim.dt, (episode.healthy_z_min, episode.healthy_z_max),
+                       (episode.healthy_angle_min, episode.healthy_angle_max))
+    controls = []
+    for genome, seed in jobs:
+        net = FeedForwardNetwork.create(genome)
+        mujoco.mj_resetData(model, data)
+        data.qpos[:], data.qvel[:] = initial_state(seed, sim.init_qpos, sim.init_qvel,
+                                                   episode.reset_noise_scale)
+        steps = []
+        while len(steps) < episode.max_steps:
+            obs = np.concatenate((data.qpos[1:], np.clip(data.qvel, -10.0, 10.0)))
+            data.ctrl[:] = net.activate(obs.tolist())
+            steps.append(data.ctrl.copy())
+            mujoco.mj_step(model, data, nstep=episode.frame_skip)
+            if episode.terminate_when_unhealthy and not health.healthy(data.qpos[None])[0]:
+                break
+        controls.append(np.array(steps))
+    np.savez(path, lengths=[len(c) for c in controls], controls=np.concatenate(controls))
+
+
+def run_ceiling(setting: str, slots: int, path: str) -> dict:
+    """Batch alone doing exactly ours' MuJoCo steps: the same initial states, the same
+    controls (replayed), the same episode lengths and resets (as ours resets: no forward);
+    no networks, no rewards, one fancy-indexed control write per step."""
+    import mujoco
+    from mujoco import batch as mjbatch
+
+    from eneat_ros.sim.rollout import make_env
+    from eneat_ros.sim.seeds import initial_state
+    episode, jobs = jobs_for(setting)
+    recorded = np.load(path)
+    lengths, controls = recorded["lengths"], recorded["controls"]
+    first = np.cumsum(lengths) - lengths
+    env = make_env(episode)
+    sim = env.unwrapped
+    starts = [initial_state(seed, sim.init_qpos, sim.init_qvel, episode.reset_noise_scale)
+              for _, seed in jobs]
+    b = mjbatch.Batch(sim.model, slots, nthread=os.cpu_count())
+    qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+    left = np.zeros(slots, np.int64)
+    at = np.zeros(slots, np.int64)          # row of `controls` each slot plays next
+    queue = iter(range(len(jobs)))
+
+    def refill(free):
+        taken = []
+        for slot in free:
+            i = next(queue, None)
+            if i is not None:
+                left[slot], at[slot] = lengths[i], first[i]
+                taken.append((slot, i))
+        if taken:
+            b.reset([s for s, _ in taken], stage=mujoco.mjtStage.mjSTAGE_NONE)
+            for slot, i in taken:
+                qpos[slot], qvel[slot] = starts[i]
+        busy = left > 0
+        return None if busy.all() else np.flatnonzero(busy)
+
+    t = time.perf_counter()
+    ids = refill(range(slots))
+    while (left > 0).any():
+        ctrl[:] = controls[np.minimum(at, len(controls) - 1)]
+        b.step(ids, nstep=episode.frame_skip)
+        busy = left > 0
+        left[busy] -= 1
+        at += 1
+        ended = np.flatnonzero(busy & (left == 0))
+        if len(ended):
+            ids = refill(ended.tolist())
+    seconds = time.perf_counter() - t
+    return {"seconds": seconds, "steps": int(lengths.sum()), "rss_mb": peak_rss_mb()}
+
+
+def run_neat_python(setting: str) -> dict:
+    import neat
+
+    from neat_python_baseline import config, eval_genome, init_worker, to_neat
+    episode, jobs = jobs_for(setting)
+    cfg = config()
+    genomes = [(g.key, to_neat(g)) for g, _ in jobs]
+    workers = os.cpu_count()
+    with neat.ParallelEvaluator(workers, eval_genome, initializer=init_worker,
+                                initargs=(episode, RUN_SEED)) as evaluator:
+        evaluator.evaluate(genomes[:4 * workers], cfg)     # warm up: one env per worker
+        t = time.perf_counter()
+        evaluator.evaluate(genomes, cfg)
+        seconds = time.perf_counter() - t
+    return {"seconds": seconds, "rss_mb": peak_rss_mb(),
+            "worker_rss_mb": peak_rss_mb(resource.RUSAGE_CHILDREN),
+            "returns": [g.fitness for _, g in genomes]}
+
+
+def child(argv: list[str]) -> None:
+    what, setting = argv[0], argv[1]
+    if what == "ours":
+        out = run_ours(setting, int(argv[2]))
+    elif what == "ceiling":
+        out = run_ceiling(setting, int(argv[2]), argv[3])
+    else:
+        out = run_neat_python(setting)
+    print(json.dumps(out))
+
+
+def spawn(*args) -> dict:
+    proc = subprocess.run([sys.executable, __file__, "--child", *map(str, args)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+# ------------------------------------------------------------------------ parent
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--write", action="store_true", help="update bench/RESULTS.md")
+    args = parser.parse_args()
+    lines = ["| episodes | K | steps | ours steps/s | ceiling steps/s | ours / ceiling | "
+             "neat-python steps/s | ours / neat-python | peak RSS ours (MB) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    rss_neat = []
+    tmp = tempfile.TemporaryDirectory()
+    for setting in SETTINGS:
+        recorded = Path(tmp.name) / "controls.npz"
+        record_controls(setting, recorded)
+        best: dict = {}
+        for _ in range(args.repeats):      # interleaved, so that load drifts hit all alike
+            for slots in (64, 256):
+                ours = spawn("ours", setting, slots)
+                ceiling = spawn("ceiling", setting, slots, recorded)
+                assert np.load(recorded)["lengths"].tolist() == ours["lengths"], \
+                    "the ceiling would replay other episodes than ours"
+                for name, r in (("ours", ours), ("ceiling", ceiling)):
+                    key = (name, slots)
+                    if key not in best or r["seconds"] < best[key]["seconds"]:
+                        best[key] = r
+            neat_run = spawn("neat", setting)
+            if "neat" not in best or neat_run["seconds"] < best["neat"]["seconds"]:
+                best["neat"] = neat_run
+        steps = best[("ours", 64)]["steps"]
+        same = best["neat"]["returns"] == best[("ours", 64)]["returns"]
+        neat_rate = steps / best["neat"]["seconds"]
+        rss_neat.append((setting, best["neat"]["rss_mb"], best["neat"]["worker_rss_mb"]))
+        for slots in (64, 256):
+            ours, ceiling = best[("ours", slots)], best[("ceiling", slots)]
+            rate, ceil_rate = steps / ours["seconds"], steps / ceiling["seconds"]
+            lines.append(f"| {setting} | {slots} | {steps} | {rate:,.0f} | {ceil_rate:,.0f} | "
+                         f"{rate / ceil_rate:.1%} | {neat_rate:,.0f}"
+                         f"{'' if same else ' (returns differ!)'} | "
+                         f"{rate / neat_rate:.2f}x | {ours['rss_mb']:.0f} |")
+    notes = "\n".join(f"- neat-python peak RSS, {s}: main process {m:.0f} MB, each of "
+                      f"{os.cpu_count()} workers up to {w:.0f} MB" for s, m, w in rss_neat)
+    table = "\n".join(lines)
+    print(table)
+    print(notes)
+    if args.write:
+        from machine import describe
+        update = __import__("bench_results").update_section
+        update("Rollouts", "## Rollouts\n\n"
+               f"`python bench/bench_rollout.py --repeats {args.repeats} --write`, "
+               f"{describe()}\n\n" + __doc__.split("\n\n")[1] + "\n\n" + table + "\n\n" +
+               notes)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--child":
+        child(sys.argv[2:])
+    else:
+        main()
