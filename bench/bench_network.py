@@ -49,14 +49,17 @@ def measure(activation: str, steps: int = 50, repeats: int = 5) -> list[tuple[st
     rows = []
     us = lambda seconds, count: f"{seconds / count * 1e6:.1f}"
 
-    t = best_of(repeats, lambda: [compile_genome(g, 17, 6) for g in genomes])
-    rows.append(("compile_genome (validate, prune, order)", us(t, n)))
+    t_compile = best_of(repeats, lambda: [compile_genome(g, 17, 6) for g in genomes])
+    rows.append(("compile_genome (validate, prune, order)", us(t_compile, n)))
     nets = [compile_genome(g) for g in genomes]
     batch = BatchedNetworks(256, 17, 6)
-    for k in range(256):
-        batch.set(k, nets[k])
-    t = best_of(repeats, lambda: [batch.set(k % 256, nets[k]) for k in range(n)])
-    rows.append(("BatchedNetworks.set (load into a slot)", us(t, n)))
+    batch.preload(nets)            # the layout grows once, as in a rollout's first chunk
+    fresh = [[compile_genome(g) for g in genomes] for _ in range(repeats)]
+    t_pack = best_of(repeats, lambda: batch.preload(fresh.pop()))
+    rows.append(("BatchedNetworks.preload (bulk pack, 512 at once)", us(t_pack, n)))
+    t_set = best_of(repeats, lambda: [batch.set(k % 256, nets[k]) for k in range(n)])
+    rows.append(("BatchedNetworks.set (load a packed network into a slot)", us(t_set, n)))
+    rows.append(("refill: compile + preload + set", us(t_compile + t_pack + t_set, n)))
     t = best_of(repeats, lambda: [FeedForwardNetwork.create(g) for g in genomes])
     rows.append(("FeedForwardNetwork.create (ours, reference)", us(t, n)))
     t = best_of(repeats, lambda: [neat.nn.FeedForwardNetwork.create(g, cfg)
@@ -92,7 +95,7 @@ def main() -> None:
     args = parser.parse_args()
     results = {act: dict(measure(act)) for act in ("clamped", "sigmoid")}
     names = list(results["clamped"])
-    units = ["us/genome"] * 4 + ["us/network/step"] * (len(names) - 4)
+    units = ["us/genome"] * 6 + ["us/network/step"] * (len(names) - 6)
     lines = ["| | unit | clamped | sigmoid |", "|---|---|---|---|"]
     lines += [f"| {name} | {unit} | {results['clamped'][name]} | {results['sigmoid'][name]} |"
               for name, unit in zip(names, units)]

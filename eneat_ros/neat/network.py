@@ -283,12 +283,9 @@ class _Layout:
         self.nodes, self.ranks, self.columns = nodes, ranks, columns   # [L], [L, R], int
         self.nin = nin
         self.key = (tuple(nodes.tolist()), tuple(map(tuple, ranks.tolist())), columns)
-        # A level's terms: first one position that no network uses (weight 0.0 times the
-        # 0.0 column: the exact zero a step pads its rank x node rectangle with), then rank
-        # after rank.
-        sizes = ranks.sum(1) + 1
+        sizes = ranks.sum(1)
         start = np.cumsum(sizes) - sizes
-        within = 1 + np.cumsum(ranks, axis=1) - ranks
+        within = np.cumsum(ranks, axis=1) - ranks
         self.term_off = start[:, None] + within
         self.terms = T = int(sizes.sum())
         self.node_off = np.cumsum(nodes) - nodes
@@ -397,7 +394,7 @@ class BatchedNetworks:
         self._loads = 0
         self._views = []
         for t0, ranks, n0, J in lay.levels:
-            t1 = t0 + 1 + sum(w for _, w in ranks)
+            t1 = t0 + sum(w for _, w in ranks)
             self._views.append((
                 self._idx[:, t0:t1], self._f[:, t0:t1], ranks, self._idx[:, T + n0:T + n0 + J],
                 self._f[:, T + n0:T + n0 + J], self._f[:, T + N + n0:T + N + n0 + J],
@@ -477,13 +474,7 @@ class BatchedNetworks:
                 break  # deeper than every loaded network
             R = int(nterms.max())
             ranks = ranks[:R]
-            end = ranks[-1][0] + ranks[-1][1] if R else 1
-            # where term (rank r, node j) sits in the level's terms; 0, the zero term, past
-            # a rank's last node (or for a level whose nodes have no terms at all)
-            J = dst.shape[1]
-            rect = np.zeros((max(R, 1), J), np.intp)
-            for r, (o, n) in enumerate(ranks):
-                rect[r, :n] = np.arange(o, o + n)
+            end = ranks[-1][0] + ranks[-1][1] if R else 0
             present = [c for c in range(2, len(_ACT_NAMES)) if counts[c]]
             acts = []
             for code in present:
@@ -496,7 +487,7 @@ class BatchedNetworks:
                 flat_agg = agg.reshape(-1)
                 aggs = (nterms, ranks, [(int(c), np.flatnonzero(flat_agg == c))
                                         for c in np.unique(flat_agg) if c])
-            plan.append((src[:, :end], w[:, :end], rect, dst, bias, resp, acts, aggs))
+            plan.append((src[:, :end], w[:, :end], ranks, dst, bias, resp, acts, aggs))
             plan_ranks.append(R)
             plan_act.append(-1 if aggs is not None or any(w is not None for _, w in acts) or
                             (acts and counts[1]) else _ACT_CODE[acts[0][0]] if acts else 1)
@@ -514,19 +505,16 @@ class BatchedNetworks:
     def _activate(self, inputs: np.ndarray) -> np.ndarray:
         flat = self._flat
         self._values[:, :self.num_inputs] = inputs
-        for src, w, rect, dst, bias, resp, acts, aggs in self._plan:
+        for src, w, ranks, dst, bias, resp, acts, aggs in self._plan:
             terms = flat.take(src)
             np.multiply(w, terms, out=terms)
-            # The sequential sum from 0.0, elementwise over slots and nodes: accumulate is
-            # out[r] = out[r - 1] + t[r] by definition, one rank after the other.
-            ranked = terms[:, rect]                       # [K, R, J]
-            first = ranked[:, 0]
-            np.add(first, 0.0, out=first)                 # 0.0 + t0: -0.0 becomes 0.0
-            np.add.accumulate(ranked, axis=1, out=ranked)
-            z = ranked[:, -1]
+            z = np.zeros(dst.shape)
+            for o, n in ranks:   # the sequential sum from 0.0, one rank at a time
+                part = z[:, :n]
+                np.add(part, terms[:, o:o + n], out=part)
             if aggs is not None:
                 z = _other_aggregations(z, terms, *aggs)
-            z = np.multiply(resp, z)
+            np.multiply(resp, z, out=z)
             np.add(bias, z, out=z)
             for name, where in acts:
                 if where is None:
