@@ -9,7 +9,7 @@ import pytest
 from eneat_ros.neat.activations import ACTIVATIONS
 from eneat_ros.neat.genome import ConnectionGene, Genome, GenomeError, NodeGene
 from eneat_ros.neat.network import BatchedNetworks, FeedForwardNetwork, compile_genome
-from genomes import initial_genome, random_genome
+from genomes import evolved_genome, initial_genome, random_genome
 
 
 def make(num_inputs, nodes, conns, num_outputs=1):
@@ -192,6 +192,30 @@ def test_batched_is_bit_identical_with_deep_wide_and_sum_only_genomes():
     assert check_bit_identical(rng, genomes, slots=32, steps=40, refills_per_step=6) > 800
 
 
+def test_batched_is_bit_identical_when_plans_are_kept_and_dropped():
+    """Single-activation genomes of several families and depths: a plan is kept while the
+    networks loaded fit it and rebuilt when one does not (another activation, deeper, more
+    terms) or after many loads."""
+    rng = np.random.default_rng(6)
+    genomes = []
+    for k in range(300):
+        kind = k % 6
+        if kind < 2:
+            genomes.append(initial_genome(rng, k, fraction=rng.uniform(0.1, 0.9)))
+        elif kind == 2:
+            genomes.append(initial_genome(rng, k, activation="sigmoid"))
+        elif kind == 3:
+            genomes.append(evolved_genome(rng, k, splits=int(rng.integers(1, 8))))
+        elif kind == 4:
+            genomes.append(initial_genome(rng, k, activation="identity"))
+        else:
+            genomes.append(random_genome(rng, k, activations=("clamped",), aggregations=("sum",)))
+    order = rng.permutation(len(genomes))
+    genomes = [genomes[i] for i in order[:150]] + sorted(
+        (genomes[i] for i in order[150:]), key=lambda g: g.key % 6)   # runs of one family
+    assert check_bit_identical(rng, genomes, slots=12, steps=60, refills_per_step=3) > 500
+
+
 def test_single_slot_and_empty_slots():
     rng = np.random.default_rng(3)
     g = random_genome(rng, 0, hidden=5)
@@ -216,3 +240,57 @@ def test_overflow_is_reported_per_slot():
     assert math.isnan(y[0, 0]) and y[1, 0] == (1e-3 * 1e10) ** 3
     with pytest.raises(OverflowError):
         FeedForwardNetwork.create(g).activate([1e200])
+
+
+@pytest.mark.parametrize("name", sorted(ACTIVATIONS))
+def test_every_activation_is_bit_identical_on_special_values(name):
+    """Each activation as the batched evaluator computes it, against the reference, at the
+    clipping bounds, signed zeros, infinities, NaN and random values. The second genome's
+    pre-activation is -0.0 + -1 * (0.0 + -x): x itself, -0.0 included."""
+    rng = np.random.default_rng(4)
+    z = np.concatenate([[0.0, -0.0, math.inf, -math.inf, math.nan, 1.0, -1.0, 12.0, -12.0,
+                         24.0, -24.0, 3.4, -3.4, 1e-300, 5e-324, 1e154, -1e154, 1e300],
+                        np.nextafter(12.0, [0.0, 24.0]), np.nextafter(-24.0, [0.0, -48.0]),
+                        rng.normal(size=300), rng.normal(size=300) * 30.0])
+    for bias, response, weight in ((0.0, 1.0, 1.0), (-0.0, -1.0, -1.0)):
+        net = compile_genome(make(1, [(0, bias, response, name)], [(1, -1, 0, weight)]))
+        ref = FeedForwardNetwork(net)
+        batch = BatchedNetworks(len(z), 1, 1)
+        for k in range(len(z)):
+            batch.set(k, net)
+        got = batch.activate(z[:, None])[:, 0]
+        for k, v in enumerate(z.tolist()):
+            want, overflow = reference_outputs(ref, np.array([v]))
+            assert batch.overflow[k] == overflow
+            if not overflow:
+                assert bits(got[k]) == bits(want[0]), (name, v, got[k], want)
+
+
+def test_preload_and_growth_while_slots_are_loaded():
+    rng = np.random.default_rng(5)
+    small = [compile_genome(initial_genome(rng, k)) for k in range(12)]
+    big = [compile_genome(random_genome(rng, k, hidden=20, connections=150,
+                                        activations=("clamped", "tanh")))
+           for k in range(12, 20)]
+    batch = BatchedNetworks(8, 17, 6)
+    batch.preload(small)
+    for k in range(8):
+        batch.set(k, small[k])
+    x = random_inputs(rng, 8, 17)
+    loaded = list(small[:8])
+
+    def check():
+        y = batch.activate(x)
+        for k, net in enumerate(loaded):
+            assert (bits(y[k]) == bits(FeedForwardNetwork(net).activate(x[k].tolist()))).all()
+
+    check()
+    batch.preload(big)            # grows the layout under the loaded slots
+    check()
+    for k in (1, 4, 6):
+        batch.set(k, big[k])
+        loaded[k] = big[k]
+    check()
+    batch.set(2, small[11])       # packed for the old layout: re-packed on the way in
+    loaded[2] = small[11]
+    check()
