@@ -70,7 +70,7 @@ class RunDirectory:
         if evo.config != saved.neat:
             raise CheckpointError(f"{self.checkpoint_path}: does not match {self.config_path}")
         merged = saved.with_stop(config)
-        evo.config = merged.neat
+        evo.extend(merged.neat)
         self.config_path.write_text(yaml.safe_dump(merged.to_mapping(), sort_keys=True))
         lines = self.read_stats()[:len(evo.history)]
         self._elapsed_before = lines[-1].get("elapsed_s", 0.0) if lines else 0.0

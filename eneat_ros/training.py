@@ -24,6 +24,8 @@ def train(config: RunConfig, run_dir: RunDirectory, resume: bool = False, slots:
     with BatchEvaluator(config.episode, slots=slots, threads=threads) as evaluator:
         while not evo.done:
             jobs = [(g, episode_seed(config.seed, g.key)) for g in evo.ask()]
+            if not jobs:
+                raise RuntimeError("evolution is not done but has nothing to evaluate")
             results = evaluator.evaluate(jobs, progress=on_evaluations)
             for stats in evo.tell(results):
                 line = run_dir.record(evo, stats, config)

@@ -176,3 +176,14 @@ def test_damaged_checkpoints_are_refused(tmp_path):
             load_checkpoint(tmp_path / name)
     with pytest.raises(CheckpointError, match="cannot read"):
         load_checkpoint(tmp_path / "absent.json")
+
+
+def test_a_finished_run_extended_continues_as_if_never_stopped(tmp_path):
+    straight = run(Evolution(config("eneat", max_generations=6), seed=9))
+    short = run(Evolution(config("eneat", max_generations=3), seed=9))
+    assert short.done and short.ask() == []
+    save_checkpoint(short, tmp_path / "c.json")
+    resumed = load_checkpoint(tmp_path / "c.json")
+    resumed.extend(config("eneat", max_generations=6))
+    assert len(resumed.ask()) == 30
+    assert fingerprint(run(resumed)) == fingerprint(straight)

@@ -126,6 +126,14 @@ class Evolution:
         them as read-only."""
         return [] if self.done else [self.pending[k] for k in sorted(self.pending)]
 
+    def extend(self, config: NeatConfig) -> None:
+        """Continue under `config`, which may differ only in its stopping condition (the
+        caller checks that): a run that had stopped breeds its next generation now, exactly
+        as it would have without the stop."""
+        self.config = config
+        if not self.done and not self.pending and self.history:
+            self._breed()
+
     def is_pending(self, key: int) -> bool:
         return key in self.pending
 
