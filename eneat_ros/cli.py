@@ -1,4 +1,4 @@
-"""The `eneat` command: train locally, replay a champion (more subcommands as they land).
+"""The `eneat` command: train locally, launch the ROS graph, replay a champion, and tools.
 
 Every subcommand validates its input before doing any work and exits with status 2 and a
 one-line reason on bad input (a config key, a damaged file), never a traceback.
@@ -41,6 +41,43 @@ def _train(args: argparse.Namespace) -> int:
     champ = evo.champion
     print(f"done: {len(evo.history)} generations, {evo.evaluations} evaluations; champion "
           f"{champ.key} fitness {champ.fitness:.4f}\nchampion: {run_dir.champion_path}")
+    return 0
+
+
+def _launch(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .launcher import launch
+    from .run_config import RunConfig
+    from .run_dir import RunDirectory
+
+    # Validate here, before any process starts: a bad key is one line, not three node logs.
+    config = RunConfig.from_file(args.config, seed=args.seed, max_generations=args.generations,
+                                 max_evaluations=args.evaluations)
+    run_dir = RunDirectory(args.run_dir or Path("runs") / f"{Path(args.config).stem}-ros")
+    if run_dir.checkpoint_path.exists() and not args.resume:
+        raise ConfigError(f"{run_dir.path} already holds a run (checkpoint.json): pass "
+                          "--resume, or choose another --run-dir")
+    params = {"config_file": str(Path(args.config).resolve()), "seed": config.seed,
+              "max_generations": config.neat.max_generations,
+              "max_evaluations": config.neat.max_evaluations,
+              "run_dir": str(run_dir.path.resolve()), "resume": args.resume}
+    with tqdm(total=config.neat.max_generations or None, unit="gen", dynamic_ncols=True,
+              disable=args.quiet) as bar:
+        def on_stats(msg) -> None:
+            bar.n = msg.generation + 1
+            bar.set_postfix_str(
+                f"best {msg.best_fitness:.3f} mean {msg.mean_fitness:.3f} "
+                f"div {msg.diversity:.3f} species {msg.species_count} evals {msg.evaluations} "
+                f"({msg.evaluations_per_second:.0f}/s)")
+            bar.refresh()
+        code = launch(params, args.simulators, slots=args.slots, threads=args.threads,
+                      on_stats=on_stats)
+    if code != 0:
+        print(f"eneat launch: the evolver exited with status {code}; see "
+              f"{run_dir.path / 'logs' / 'evolver.log'}", file=sys.stderr)
+        return code
+    print(f"done; champion: {run_dir.champion_path}")
     return 0
 
 
@@ -92,6 +129,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=0, help="physics threads (0: all cores)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_train)
+
+    p = sub.add_parser("launch", help="run the ROS graph: evolver + N simulators on a ROS "
+                       "domain of their own", description="Start the evolver and N simulator "
+                       "processes (real DDS), show progress from eneat/population_stats, stop "
+                       "them all at the end or on Ctrl-C.")
+    p.add_argument("--config", required=True, help="preset YAML")
+    p.add_argument("--simulators", type=int, default=2, help="simulator processes")
+    stop = p.add_mutually_exclusive_group()
+    stop.add_argument("--generations", type=int, help="stop after N generations")
+    stop.add_argument("--evaluations", type=int, help="stop after N evaluations")
+    p.add_argument("--seed", type=int, help="run seed")
+    p.add_argument("--run-dir", help="run directory (default: runs/<config name>-ros)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --run-dir")
+    p.add_argument("--slots", type=int, default=64, help="slots per simulator")
+    p.add_argument("--threads", type=int, default=0,
+                   help="physics threads per simulator (0: cores / simulators)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_launch)
 
     p = sub.add_parser("replay", help="re-run a champion in plain gymnasium and compare",
                        description="Replay champion.json in gymnasium.make('Walker2d-v5') and "
