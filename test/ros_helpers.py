@@ -27,55 +27,28 @@ Typical use:
 """
 from __future__ import annotations
 
-import fcntl
 import math
 import os
-import random
 import re
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import Callable, Sequence
 
+from eneat_ros.launcher import reserve_domain_id
+
 ROOT = Path(__file__).resolve().parents[1]
 TEST_DIR = Path(__file__).resolve().parent
 
-# ROS_DOMAIN_ID values that are safe with the default DDS port mapping on Linux are 0..101; 0 is
-# everybody's default, so tests use 1..101.
-DOMAIN_IDS = range(1, 102)
 
 DEFAULT_TIMEOUT = 20.0  # seconds; generous for a loaded 2-core CI machine
 
-_held_locks: list = []  # lock files of reserved domain ids, held until the process exits
 
 
 # --------------------------------------------------------------------------------- environment
-def reserve_domain_id() -> int:
-    """A ROS_DOMAIN_ID in 1..101 that no other process using this function holds. Starts at an
-    id drawn from the pid and a random number and takes the first free one; the lock is held
-    until this process exits (children inherit the id, not the lock)."""
-    start = os.getpid() + random.randrange(len(DOMAIN_IDS))
-    for i in range(len(DOMAIN_IDS)):
-        domain_id = DOMAIN_IDS[(start + i) % len(DOMAIN_IDS)]
-        path = Path(tempfile.gettempdir()) / f"eneat_ros-test-domain-{domain_id}.lock"
-        try:
-            handle = open(path, "a")
-        except OSError:
-            continue
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        _held_locks.append(handle)
-        return domain_id
-    raise RuntimeError("all ROS domain ids 1..101 are held by other test sessions")
-
-
 def isolate_ros_environment(domain_id: int | None = None) -> int:
     """Put this process (and so every child started later) on a domain of its own with
     LOCALHOST-only discovery. Call before the first rclpy.init. Returns the domain id.

@@ -1,0 +1,147 @@
+"""The ROS service over real DDS between real processes: evolver, simulators, and what goes
+wrong (killed simulators, a killed evolver, malformed and foreign messages).
+
+Every run here uses one small configuration, and its bit-for-bit reference is `eneat train`
+on the same configuration and seed.
+"""
+import signal
+
+import pytest
+from eneat_interfaces.msg import EvaluationRequest, EvaluationResult, PopulationStats
+
+from eneat_ros import messages
+from eneat_ros.neat.evaluation import Evaluation
+from eneat_ros.nodes.common import LATCHED_QOS, POPULATION_STATS, REQUESTS, RESULTS, WORK_QOS
+from eneat_ros.run_config import RunConfig
+from eneat_ros.run_dir import RunDirectory, deterministic_stats
+from eneat_ros.training import train
+from ros_helpers import ROOT
+
+GENERATIONS = 4
+SMALL = {"population_size": 20, "max_steps": 200, "max_generations": GENERATIONS, "seed": 3}
+
+
+def small_params(run_dir, **extra):
+    params = {"config_file": str(ROOT / "config" / "nc_eneat.yaml"), "run_dir": str(run_dir),
+              **SMALL, **extra}
+    return [a for k, v in params.items() for a in ("-p", f"{k}:={_ros(v)}")]
+
+
+def _ros(v):
+    return ("true" if v else "false") if isinstance(v, bool) else str(v)
+
+
+def evolver(children, run_dir, **extra):
+    return children.python("-m", "eneat_ros.nodes.evolver", "--ros-args",
+                           *small_params(run_dir, **extra), name="evolver")
+
+
+def simulator(children, name, slots=8):
+    return children.python("-m", "eneat_ros.nodes.simulator", "--ros-args", "-p",
+                           f"slots:={slots}", "-p", "threads:=1", "-p", f"simulator_id:={name}",
+                           name=name)
+
+
+def wait_exit(child, timeout=240):
+    child.proc.wait(timeout=timeout)
+    return child.proc.returncode
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """`eneat train` on the same configuration: what every ROS run must equal bit for bit."""
+    path = tmp_path_factory.mktemp("reference")
+    config = RunConfig.from_file(ROOT / "config" / "nc_eneat.yaml", **SMALL)
+    train(config, RunDirectory(path), slots=8, threads=1)
+    return RunDirectory(path)
+
+
+def same_run(a: RunDirectory, b: RunDirectory):
+    assert deterministic_stats(a.read_stats()) == deterministic_stats(b.read_stats())
+    ca, cb = a.champion().to_dict(), b.champion().to_dict()
+    ca["run"].pop("run_id"), cb["run"].pop("run_id")
+    assert ca == cb
+
+
+@pytest.mark.parametrize("n_simulators", [1, 3])
+def test_ros_run_equals_local_training(tmp_path, children, ros, reference, n_simulators):
+    got = []
+    ros.node.create_subscription(PopulationStats, POPULATION_STATS, got.append, LATCHED_QOS)
+    for i in range(n_simulators):
+        simulator(children, f"sim{i}")
+    ev = evolver(children, tmp_path)
+    assert wait_exit(ev) == 0
+    assert "run complete" in ev.output
+    same_run(RunDirectory(tmp_path), reference)
+    ros.spin_until(lambda: len(got) >= GENERATIONS, what="stats of every generation")
+    assert [m.generation for m in got] == list(range(GENERATIONS))
+    assert got[-1].evaluations == 20 * GENERATIONS and got[-1].species_count > 0
+    assert got[-1].species_count == len(got[-1].species_sizes) and sum(got[-1].species_sizes) == 20
+
+
+def test_killed_simulator_and_late_simulator(tmp_path, children, reference):
+    victim = simulator(children, "victim", slots=4)
+    ev = evolver(children, tmp_path, heartbeat_timeout_s=2.0)
+    ev.wait_for_line("generation 0:", timeout=120)
+    victim.proc.send_signal(signal.SIGKILL)          # mid-run, with work outstanding
+    late = simulator(children, "late")
+    assert wait_exit(ev) == 0
+    assert "victim went silent" in ev.output and "simulator late joined" in ev.output
+    same_run(RunDirectory(tmp_path), reference)
+
+
+def test_killed_evolver_resumes_to_the_same_champion(tmp_path, children, reference):
+    simulator(children, "sim")
+    first = evolver(children, tmp_path)
+    first.wait_for_line("generation 1:", timeout=120)
+    first.proc.send_signal(signal.SIGKILL)
+    first.proc.wait(timeout=10)
+    second = evolver(children, tmp_path, resume=True)
+    assert wait_exit(second) == 0
+    assert "generations done" in second.output
+    same_run(RunDirectory(tmp_path), reference)
+
+
+def test_bad_and_foreign_messages(tmp_path, children, ros, reference):
+    """A malformed genome gets an error result and the simulator keeps serving; results with
+    a foreign run id, an unknown request id or duplicates are ignored by the evolver."""
+    simulator(children, "sim")
+    results = []
+    ros.node.create_subscription(EvaluationResult, RESULTS, results.append, WORK_QOS)
+    requests = ros.node.create_publisher(EvaluationRequest, REQUESTS, WORK_QOS)
+    ros.wait_for_subscribers(requests)
+    genome = reference.champion().genome
+    bad = messages.genome_to_msg(genome)
+    bad.conn_out = [99] * len(bad.conn_out)                 # unknown destination nodes
+    req = EvaluationRequest(run_id="probe", request_id=7, simulator_id="sim",
+                            episode=messages.episode_to_msg({**reference.saved_config()
+                                                             .episode.to_mapping()}),
+                            genomes=[bad, messages.genome_to_msg(genome)], episode_seeds=[1, 2])
+    requests.publish(req)
+    reply = ros.spin_until(lambda: [r for r in results if r.request_id == 7], timeout=60,
+                           what="the probe's result")[0]
+    assert "unknown node 99" in reply.evaluations[0].error
+    assert reply.evaluations[1].error == "" and reply.evaluations[1].steps > 0
+
+    # The same simulator still serves a whole run, while junk results are injected.
+    ev = evolver(children, tmp_path, run_id="run-under-test")
+    ev.wait_for_line("simulator sim joined", timeout=60)
+    pub = ros.node.create_publisher(EvaluationResult, RESULTS, WORK_QOS)
+    ros.wait_for_subscribers(pub, count=2)                   # evolver and this test
+    forged = [Evaluation(k, 1e9, (0.0, 0.0), {"steps": 1}) for k in range(20)]
+    now = ros.node.get_clock().now().to_msg()
+    for run_id, request_id in (("someone-else", 1), ("run-under-test", 10**9)):
+        pub.publish(messages.result_to_msg(run_id, request_id, "x", forged, now))
+    # Duplicates of the evolver's own traffic: every real result republished once.
+    seen = set()
+    def republish():
+        for r in list(results):
+            if r.run_id == "run-under-test" and r.request_id not in seen:
+                seen.add(r.request_id)
+                pub.publish(r)
+        return ev.proc.poll() is not None
+    ros.spin_until(republish, timeout=240, what="the evolver to finish")
+    assert ev.proc.returncode == 0
+    same_run(RunDirectory(tmp_path), reference)
+    stats = RunDirectory(tmp_path).read_stats()
+    assert stats[-1]["champion_fitness"] < 1e9                # the forged result was ignored
