@@ -2,7 +2,7 @@
 
 Genomes drawn like an initial population (17 inputs, 6 outputs, half the input->output
 connections, clamped, weights N(0, 1)), two episode settings: terminating on a fall (early
-evolution: most episodes end within 20 to 60 steps, slots are refilled all the time) and
+evolution: these episodes last 17 steps on average, slots are refilled all the time) and
 not terminating (1000 steps each). Measured, in one run, each in its own process (so that
 its peak RSS is its own), best of --repeats:
 
@@ -41,6 +41,13 @@ SETTINGS = {   # name: (episode keys, number of genomes)
     "non-terminating, 1000 steps": ({"terminate_when_unhealthy": False, "max_steps": 1000},
                                     96),
 }
+
+
+SPLIT_NOTE = ("Where the main thread's CPU goes (one lane, physics on the main thread, "
+              "`time.thread_time` inside and outside `Batch.step`, per control step of one "
+              "simulation): unlike wall-clock ratios on a shared machine this does not depend "
+              "on the other load, and physics / (physics + Python) bounds ours / ceiling "
+              "when the Python cannot hide behind physics on otherwise idle cores.")
 
 
 def jobs_for(setting: str):
@@ -174,10 +181,36 @@ def run_neat_python(setting: str) -> dict:
             "returns": [g.fitness for _, g in genomes]}
 
 
+def run_split(setting: str, slots: int) -> dict:
+    """Where the main thread's CPU goes, load-independently: one lane (physics on the
+    main thread), CPU time inside Batch.step against everything else."""
+    from eneat_ros.sim import batch
+    episode, jobs = jobs_for(setting)
+    inside = [0.0]
+    step = batch._Lane.physics
+
+    def timed(lane):
+        t = time.thread_time()
+        step(lane)
+        inside[0] += time.thread_time() - t
+
+    batch._Lane.physics = timed
+    with batch.BatchEvaluator(episode, slots=slots, threads=1) as evaluator:
+        evaluator.evaluate(jobs[:slots])
+        inside[0] = 0.0
+        t = time.thread_time()
+        results = evaluator.evaluate(jobs)
+        total = time.thread_time() - t
+    steps = sum(r.metrics["steps"] for r in results)
+    return {"physics_us": inside[0] / steps * 1e6, "python_us": (total - inside[0]) / steps * 1e6}
+
+
 def child(argv: list[str]) -> None:
     what, setting = argv[0], argv[1]
     if what == "ours":
         out = run_ours(setting, int(argv[2]))
+    elif what == "split":
+        out = run_split(setting, int(argv[2]))
     elif what == "ceiling":
         out = run_ceiling(setting, int(argv[2]), argv[3])
     else:
@@ -201,6 +234,8 @@ def main() -> None:
              "neat-python steps/s | ours / neat-python | peak RSS ours (MB) |",
              "|---|---|---|---|---|---|---|---|---|"]
     rss_neat = []
+    splits = ["| episodes | K | physics CPU (us/step) | Python CPU (us/step) | Python / physics | "
+              "bound on ours / ceiling |", "|---|---|---|---|---|---|"]
     tmp = tempfile.TemporaryDirectory()
     for setting in SETTINGS:
         recorded = Path(tmp.name) / "controls.npz"
@@ -219,6 +254,12 @@ def main() -> None:
             neat_run = spawn("neat", setting)
             if "neat" not in best or neat_run["seconds"] < best["neat"]["seconds"]:
                 best["neat"] = neat_run
+        for slots in (64, 256):
+            split = spawn("split", setting, slots)
+            splits.append(f"| {setting} | {slots} | {split['physics_us']:.1f} | "
+                          f"{split['python_us']:.1f} | "
+                          f"{split['python_us'] / split['physics_us']:.1%} | "
+                          f"{split['physics_us'] / (split['physics_us'] + split['python_us']):.1%} |")
         steps = best[("ours", 64)]["steps"]
         same = best["neat"]["returns"] == best[("ours", 64)]["returns"]
         neat_rate = steps / best["neat"]["seconds"]
@@ -233,15 +274,17 @@ def main() -> None:
     notes = "\n".join(f"- neat-python peak RSS, {s}: main process {m:.0f} MB, each of "
                       f"{os.cpu_count()} workers up to {w:.0f} MB" for s, m, w in rss_neat)
     table = "\n".join(lines)
+    split_table = "\n".join(splits)
     print(table)
     print(notes)
+    print(split_table)
     if args.write:
         from machine import describe
         update = __import__("bench_results").update_section
         update("Rollouts", "## Rollouts\n\n"
                f"`python bench/bench_rollout.py --repeats {args.repeats} --write`, "
                f"{describe()}\n\n" + __doc__.split("\n\n")[1] + "\n\n" + table + "\n\n" +
-               notes)
+               notes + "\n\n" + SPLIT_NOTE + "\n\n" + split_table)
 
 
 if __name__ == "__main__":

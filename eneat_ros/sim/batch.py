@@ -8,10 +8,17 @@ the same arithmetic as the gymnasium loop, and a slot takes the next genome the 
 episode ends.
 
 Why two lanes: physics is ~90 % of the work, and the Python between two physics calls
-(networks, rewards, refills) would leave the cores idle if it ran between them. The slots
-are split into two lanes, each its own Batch; while one lane's physics runs on a worker
-thread, the main thread does the other lane's Python. On a machine whose cores are all busy
-with physics, that halves what the Python costs in wall time.
+(networks, rewards, refills) leaves the physics threads idle if it runs between them. The
+slots are split into two lanes, each its own Batch with half the threads; while one lane's
+physics runs on a worker thread (GIL released), the main thread does the other lane's
+Python, serving the lanes in the order they finish. Where a core has room, that hides the
+Python behind physics; on a machine saturated by other work it measured the same as one
+Batch with the Python in between (bench/RESULTS.md).
+
+What a step costs besides physics is a fixed number of numpy calls per lane (so larger
+lanes amortise it) plus, per genome, compiling, packing (a chunk of genomes at once) and
+starting its episode: for episodes of a few dozen steps that is what keeps the evaluator
+below the physics ceiling.
 """
 from __future__ import annotations
 
@@ -26,7 +33,7 @@ from mujoco import batch as mjbatch
 
 from ..neat.evaluation import Evaluation
 from ..neat.genome import Genome, GenomeError
-from ..neat.network import BatchedNetworks, compile_genome
+from ..neat.network import BatchedNetworks, CompiledNetwork, compile_genome
 from .config import EpisodeConfig
 from .rewards import GymReward, IndependentLeg
 from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
@@ -83,7 +90,7 @@ class _Lane:
     def busy(self) -> bool:
         return bool((self.job >= 0).any())
 
-    def start(self, starts: list[tuple[int, int, object, int]]) -> None:
+    def start(self, starts: list[tuple[int, int, CompiledNetwork, int]]) -> None:
         """Begin episodes: (slot, job index, compiled network, seed) each."""
         if starts:
             ids = np.array([s[0] for s in starts])
@@ -124,7 +131,7 @@ class _Lane:
             for slot in np.asarray(exc.ids).tolist():
                 self.errors.setdefault(slot, f"MuJoCo: {self.batch.error(slot)}")
 
-    def account(self) -> list[tuple[int, int, Evaluation | None]]:
+    def account(self) -> list[tuple[int, int, Evaluation]]:
         """Rewards of the step just simulated; the episodes that ended, as (slot, job,
         evaluation) with the evaluation built from this lane's counters."""
         healthy = self.gym.healthy(self.qpos)
@@ -254,7 +261,7 @@ class _Queue:
         self.ready: collections.deque = collections.deque()
         self.compiled = 0
 
-    def next(self) -> tuple[int, object, int] | None:
+    def next(self) -> tuple[int, CompiledNetwork, int] | None:
         """(job index, compiled network, seed) of the next job to run, or None."""
         while not self.ready and self.compiled < len(self.jobs):
             chunk = range(self.compiled, min(len(self.jobs), self.compiled + self.CHUNK))
