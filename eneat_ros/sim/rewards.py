@@ -9,9 +9,10 @@ arithmetic, hence the same bits) serves the batched rollout and a plain gymnasiu
     ... obs, r, term, trunc, _ = env.step(action); leg.step(env.unwrapped.data) ...
     fitness = leg.value()
 
-Only elementwise IEEE arithmetic and `math.exp` are used: numpy's SIMD transcendental
-functions may round differently depending on the array's length, and a reward must not
-depend on how many simulations were computed with it.
+Only elementwise IEEE arithmetic, `math.exp` and (for the gym reward's control cost, as
+gymnasium computes it) a row-wise `np.sum` of six numbers are used: numpy's SIMD
+transcendental functions may round differently depending on the array's length, and a
+reward must not depend on how many simulations were computed with it.
 """
 from __future__ import annotations
 
