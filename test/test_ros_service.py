@@ -11,7 +11,9 @@ from eneat_interfaces.msg import EvaluationRequest, EvaluationResult, Population
 
 from eneat_ros import messages
 from eneat_ros.neat.evaluation import Evaluation
-from eneat_ros.nodes.common import LATCHED_QOS, POPULATION_STATS, REQUESTS, RESULTS, WORK_QOS
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from eneat_ros.nodes.common import POPULATION_STATS, REQUESTS, RESULTS, WORK_QOS
 from eneat_ros.run_config import RunConfig
 from eneat_ros.run_dir import RunDirectory, deterministic_stats
 from eneat_ros.training import train
@@ -66,12 +68,16 @@ def same_run(a: RunDirectory, b: RunDirectory):
 @pytest.mark.parametrize("n_simulators", [1, 3])
 def test_ros_run_equals_local_training(tmp_path, children, ros, reference, n_simulators):
     got = []
-    ros.node.create_subscription(PopulationStats, POPULATION_STATS, got.append, LATCHED_QOS)
+    # Deeper than the publisher's latched depth 1, so no generation's message is dropped.
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    ros.node.create_subscription(PopulationStats, POPULATION_STATS, got.append, qos)
     for i in range(n_simulators):
         simulator(children, f"sim{i}")
     ev = evolver(children, tmp_path)
-    assert wait_exit(ev) == 0
-    assert "run complete" in ev.output
+    ros.spin_until(lambda: ev.proc.poll() is not None, timeout=240, what="the evolver to end")
+    assert ev.proc.returncode == 0
+    assert "run complete" in ev.output()
     same_run(RunDirectory(tmp_path), reference)
     ros.spin_until(lambda: len(got) >= GENERATIONS, what="stats of every generation")
     assert [m.generation for m in got] == list(range(GENERATIONS))
@@ -86,7 +92,7 @@ def test_killed_simulator_and_late_simulator(tmp_path, children, reference):
     victim.proc.send_signal(signal.SIGKILL)          # mid-run, with work outstanding
     late = simulator(children, "late")
     assert wait_exit(ev) == 0
-    assert "victim went silent" in ev.output and "simulator late joined" in ev.output
+    assert "victim went silent" in ev.output() and "simulator late joined" in ev.output()
     same_run(RunDirectory(tmp_path), reference)
 
 
@@ -98,7 +104,7 @@ def test_killed_evolver_resumes_to_the_same_champion(tmp_path, children, referen
     first.proc.wait(timeout=10)
     second = evolver(children, tmp_path, resume=True)
     assert wait_exit(second) == 0
-    assert "generations done" in second.output
+    assert "generations done" in second.output()
     same_run(RunDirectory(tmp_path), reference)
 
 
