@@ -43,9 +43,11 @@ class DistanceTable:
 
     @staticmethod
     def _part(has, val, count, r, numeric: int, cw: float, cd: float) -> np.ndarray:
-        both = has & has[r]
-        disjoint = (has ^ has[r]).sum(axis=1)
-        diff = np.abs(val - val[r])
+        # Only the columns of row r's own genes can match; disjoint genes follow from counts.
+        mine = np.flatnonzero(has[r])
+        both = has[:, mine]
+        disjoint = count + count[r] - 2 * both.sum(axis=1)
+        diff = np.abs(val[:, mine] - val[r, mine])
         # Numeric attributes count their difference, categorical ones count 1 if they differ.
         per_gene = diff[..., :numeric].sum(axis=-1) + (diff[..., numeric:] != 0).sum(axis=-1)
         attr = np.where(both, per_gene, 0.0).sum(axis=1)
