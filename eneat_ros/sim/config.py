@@ -1,8 +1,8 @@
 """The episode: which environment, how long, and which reward is the fitness.
 
-Keys are flat because they double as ROS parameters of the simulator node. The reward
-parameters' defaults come from the walker's own geometry; see REWARD.md (the same text is
-the README's) for the derivation.
+Keys are flat because they double as ROS parameters of the evolver node. The reward
+parameters' defaults come from the walker's own geometry; the README's section on the
+Independent Leg reward gives the derivation.
 """
 from __future__ import annotations
 
