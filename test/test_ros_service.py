@@ -71,15 +71,18 @@ def test_ros_run_equals_local_training(tmp_path, children, ros, reference, n_sim
     # Deeper than the publisher's latched depth 1, so no generation's message is dropped.
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    ros.node.create_subscription(PopulationStats, POPULATION_STATS, got.append, qos)
+    sub = ros.node.create_subscription(PopulationStats, POPULATION_STATS, got.append, qos)
+    ev = evolver(children, tmp_path)
+    # No generation can end before a simulator exists: match first, then start them.
+    ros.wait_for_publishers(sub, timeout=60)
     for i in range(n_simulators):
         simulator(children, f"sim{i}")
-    ev = evolver(children, tmp_path)
     ros.spin_until(lambda: ev.proc.poll() is not None, timeout=240, what="the evolver to end")
     assert ev.proc.returncode == 0
     assert "run complete" in ev.output()
     same_run(RunDirectory(tmp_path), reference)
-    ros.spin_until(lambda: len(got) >= GENERATIONS, what="stats of every generation")
+    ros.spin_until(lambda: len(got) >= GENERATIONS, timeout=60,
+                   what="stats of every generation")
     assert [m.generation for m in got] == list(range(GENERATIONS))
     assert got[-1].evaluations == 20 * GENERATIONS and got[-1].species_count > 0
     assert got[-1].species_count == len(got[-1].species_sizes) and sum(got[-1].species_sizes) == 20
@@ -111,35 +114,32 @@ def test_killed_evolver_resumes_to_the_same_champion(tmp_path, children, referen
 def test_bad_and_foreign_messages(tmp_path, children, ros, reference):
     """A malformed genome gets an error result and the simulator keeps serving; results with
     a foreign run id, an unknown request id or duplicates are ignored by the evolver."""
-    simulator(children, "sim")
     results = []
     ros.node.create_subscription(EvaluationResult, RESULTS, results.append, WORK_QOS)
-    requests = ros.node.create_publisher(EvaluationRequest, REQUESTS, WORK_QOS)
-    ros.wait_for_subscribers(requests)
-    genome = reference.champion().genome
-    bad = messages.genome_to_msg(genome)
-    bad.conn_out = [99] * len(bad.conn_out)                 # unknown destination nodes
-    req = EvaluationRequest(run_id="probe", request_id=7, simulator_id="sim",
-                            episode=messages.episode_to_msg({**reference.saved_config()
-                                                             .episode.to_mapping()}),
-                            genomes=[bad, messages.genome_to_msg(genome)], episode_seeds=[1, 2])
-    requests.publish(req)
-    reply = ros.spin_until(lambda: [r for r in results if r.request_id == 7], timeout=60,
-                           what="the probe's result")[0]
-    assert "unknown node 99" in reply.evaluations[0].error
-    assert reply.evaluations[1].error == "" and reply.evaluations[1].steps > 0
-
-    # The same simulator still serves a whole run, while junk results are injected.
-    ev = evolver(children, tmp_path, run_id="run-under-test")
-    ev.wait_for_line("simulator sim joined", timeout=60)
     pub = ros.node.create_publisher(EvaluationResult, RESULTS, WORK_QOS)
-    ros.wait_for_subscribers(pub, count=2)                   # evolver and this test
+    ros.wait_for_subscribers(pub, count=1, timeout=60)       # this test's own subscription
+    # The evolver waits for simulators, so it is alive to receive forged results first.
+    ev = evolver(children, tmp_path, run_id="run-under-test")
+    ros.wait_for_subscribers(pub, count=2, timeout=60)       # and the evolver's
     forged = [Evaluation(k, 1e9, (0.0, 0.0), {"steps": 1}) for k in range(20)]
     now = ros.node.get_clock().now().to_msg()
     for run_id, request_id in (("someone-else", 1), ("run-under-test", 10**9)):
         pub.publish(messages.result_to_msg(run_id, request_id, "x", forged, now))
-    # Duplicates of the evolver's own traffic: every real result republished once.
+
+    # A simulator gets a malformed genome (and a good one) beside the run's work.
+    requests = ros.node.create_publisher(EvaluationRequest, REQUESTS, WORK_QOS)
+    simulator(children, "sim")
+    ros.wait_for_subscribers(requests, timeout=60)
+    genome = reference.champion().genome
+    bad = messages.genome_to_msg(genome)
+    bad.conn_out = [99] * len(bad.conn_out)                 # unknown destination nodes
+    episode = messages.episode_to_msg(reference.saved_config().episode.to_mapping())
+    requests.publish(EvaluationRequest(run_id="probe", request_id=7, simulator_id="sim",
+                                       episode=episode, episode_seeds=[1, 2],
+                                       genomes=[bad, messages.genome_to_msg(genome)]))
+    # Every real result is published a second time: duplicates.
     seen = set()
+
     def republish():
         for r in list(results):
             if r.run_id == "run-under-test" and r.request_id not in seen:
@@ -150,4 +150,8 @@ def test_bad_and_foreign_messages(tmp_path, children, ros, reference):
     assert ev.proc.returncode == 0
     same_run(RunDirectory(tmp_path), reference)
     stats = RunDirectory(tmp_path).read_stats()
-    assert stats[-1]["champion_fitness"] < 1e9                # the forged result was ignored
+    assert stats[-1]["champion_fitness"] < 1e9                # the forged results were ignored
+    reply = ros.spin_until(lambda: [r for r in results if r.request_id == 7], timeout=60,
+                           what="the probe's result")[0]
+    assert "unknown node 99" in reply.evaluations[0].error
+    assert reply.evaluations[1].error == "" and reply.evaluations[1].steps > 0
