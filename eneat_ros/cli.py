@@ -71,6 +71,53 @@ def _replay(args: argparse.Namespace) -> int:
     return 0 if same else 1
 
 
+# --- experiments and visualisation (eneat_ros.experiment, eneat_ros.viz) -----------------
+def _experiment(args: argparse.Namespace) -> int:
+    from .experiment.figures import write_figures
+    from .experiment.report import write_reports
+    from .experiment.runner import Manifest, run_experiment
+
+    manifest = Manifest(tuple(a.strip() for a in args.algorithms.split(",") if a.strip()),
+                        args.trials, args.budget, args.seed, args.reward)
+    out = Path(args.out)
+    failures = run_experiment(manifest, out, jobs=args.jobs, slots=args.slots,
+                              threads=args.threads, quiet=args.quiet)
+    report = write_reports(manifest, out, failures)
+    if report is None:
+        print(f"eneat experiment: no trial finished; failures: {failures}", file=sys.stderr)
+        return 1
+    write_figures(report["data"], out)
+    print(f"{out}: table1.md, effort.md, heldout.md, figure4.png"
+          + (f"; {len(failures)} trial(s) failed: {', '.join(sorted(failures))}"
+             if failures else ""))
+    return 1 if failures else 0
+
+
+def _add_experiment_commands(sub) -> None:
+    from .experiment.budgets import ALGORITHMS, BUDGETS
+
+    p = sub.add_parser("experiment", help="every algorithm x trial under a named budget, "
+                       "then Table 1, Figure 4, effort and held-out reports",
+                       description="Run (or continue) an experiment into --out; rerunning "
+                       "the same command resumes it.")
+    p.add_argument("--algorithms", default=",".join(ALGORITHMS),
+                   help=f"comma-separated, of {', '.join(ALGORITHMS)}")
+    p.add_argument("--trials", type=int, default=10, help="trials per algorithm")
+    p.add_argument("--budget", required=True, help=f"one of {', '.join(BUDGETS)}")
+    p.add_argument("--out", required=True, help="experiment directory")
+    p.add_argument("--seed", type=int, default=0, help="experiment seed (trial seeds derive "
+                   "from it)")
+    p.add_argument("--jobs", type=int, default=0, help="trials run at once (0: one per core)")
+    p.add_argument("--reward", default="independent_leg", choices=("independent_leg", "gym"),
+                   help="the fitness")
+    p.add_argument("--slots", type=int, default=32, help="simulations stepped at once per "
+                   "trial")
+    p.add_argument("--threads", type=int, default=1, help="physics threads per trial")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_experiment)
+# --- end of experiments and visualisation ---------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="eneat", description="eNEAT neuroevolution of "
                                      "Walker2d controllers: local training and tools.")
@@ -98,6 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "print recorded and replayed metrics side by side; exit 1 if they differ.")
     p.add_argument("champion", help="a champion.json")
     p.set_defaults(func=_replay)
+    _add_experiment_commands(sub)
     return parser
 
 
