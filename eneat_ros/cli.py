@@ -46,15 +46,10 @@ def _train(args: argparse.Namespace) -> int:
 
 def _replay(args: argparse.Namespace) -> int:
     from .neat.champion import read_champion
-    from .sim.config import EpisodeConfig
-    from .sim.rollout import rollout_gymnasium
+    from .sim.rollout import champion_episode, rollout_gymnasium
 
     champ = read_champion(args.champion)
-    settings = dict(champ.evaluation)
-    seed = settings.pop("episode_seed", None)
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise CheckpointError(f"{args.champion}: evaluation.episode_seed missing or not an integer")
-    episode = EpisodeConfig.from_mapping(settings, f"{args.champion}: evaluation")
+    episode, seed = champion_episode(champ, args.champion)
     replayed = rollout_gymnasium(champ.genome, seed, episode)
     if replayed.error:
         raise GenomeError(f"{args.champion}: {replayed.error}")
@@ -93,6 +88,34 @@ def _experiment(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def _plot(args: argparse.Namespace) -> int:
+    from .viz.plot import plot_run
+
+    plot_run(args.run_dir, args.output)
+    print(args.output)
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    from .viz.render import render_champion
+
+    r = render_champion(args.champion, args.output, fps=args.fps, max_frames=args.max_frames,
+                        width=args.width, height=args.height)
+    print(f"{args.output}: {r['frames']} frames of a {r['steps']}-step episode, distance "
+          f"{r['distance']:.2f} m, fitness {r['fitness']:.4f} (recorded "
+          f"{r['recorded_fitness']:.4f})")
+    return 0
+
+
+def _draw(args: argparse.Namespace) -> int:
+    from .neat.champion import read_champion
+    from .viz.draw import draw_network
+
+    draw_network(read_champion(args.champion).genome, args.output)
+    print(args.output)
+    return 0
+
+
 def _add_experiment_commands(sub) -> None:
     from .experiment.budgets import ALGORITHMS, BUDGETS
 
@@ -115,6 +138,26 @@ def _add_experiment_commands(sub) -> None:
     p.add_argument("--threads", type=int, default=1, help="physics threads per trial")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_experiment)
+
+    p = sub.add_parser("plot", help="a run's fitness, diversity and species over generations")
+    p.add_argument("run_dir", help="a run directory (with stats.jsonl)")
+    p.add_argument("-o", "--output", required=True, help="image file (e.g. .png)")
+    p.set_defaults(func=_plot)
+
+    p = sub.add_parser("render", help="the champion walking, as a GIF (or MP4), headless")
+    p.add_argument("champion", help="a champion.json")
+    p.add_argument("-o", "--output", required=True, help=".gif (or .mp4 with imageio-ffmpeg)")
+    p.add_argument("--fps", type=int, default=25, help="frames per second (the episode plays "
+                   "at real speed)")
+    p.add_argument("--max-frames", type=int, default=125, help="at most this many frames")
+    p.add_argument("--width", type=int, default=320)
+    p.add_argument("--height", type=int, default=240)
+    p.set_defaults(func=_render)
+
+    p = sub.add_parser("draw", help="the champion's network topology as an image")
+    p.add_argument("champion", help="a champion.json")
+    p.add_argument("-o", "--output", required=True, help="image file (e.g. .png)")
+    p.set_defaults(func=_draw)
 # --- end of experiments and visualisation ---------------------------------------------
 
 

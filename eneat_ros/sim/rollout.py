@@ -9,6 +9,7 @@ what anyone can rerun.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import gymnasium
 import numpy as np
@@ -23,14 +24,28 @@ NUM_INPUTS, NUM_OUTPUTS = 17, 6     # Walker2d-v5: observation and action sizes
 BEHAVIOUR_X_SCALE = 7.0             # the paper: final torso x / 7, "an acceptable distance"
 
 
+def champion_episode(champion, where: str) -> tuple[EpisodeConfig, int]:
+    """The episode and seed a champion file (neat.champion.Champion) was evaluated with."""
+    from ..neat.checkpoint import CheckpointError
+
+    settings = dict(champion.evaluation)
+    seed = settings.pop("episode_seed", None)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise CheckpointError(f"{where}: evaluation.episode_seed missing or not an integer")
+    return EpisodeConfig.from_mapping(settings, f"{where}: evaluation"), seed
+
+
 def make_env(episode: EpisodeConfig) -> gymnasium.Env:
     return gymnasium.make(episode.env_id, **episode.gym_kwargs())
 
 
 def rollout_gymnasium(genome: Genome, seed: int, episode: EpisodeConfig,
-                      env: gymnasium.Env | None = None) -> Evaluation:
+                      env: gymnasium.Env | None = None,
+                      on_step: Callable[[gymnasium.Env, int], None] | None = None) -> Evaluation:
     """Evaluate `genome` for one episode seeded `seed`. Pass `env` (from make_env(episode))
-    to reuse one environment across calls; reset(seed=...) makes each call independent."""
+    to reuse one environment across calls; reset(seed=...) makes each call independent.
+    `on_step(env, steps)` is called after the reset (steps 0) and after every step, to
+    watch the episode (e.g. render it) without changing it."""
     try:
         net = FeedForwardNetwork.create(genome, NUM_INPUTS, NUM_OUTPUTS)
     except GenomeError as exc:
@@ -44,6 +59,8 @@ def rollout_gymnasium(genome: Genome, seed: int, episode: EpisodeConfig,
         leg.reset(sim.data)
         x_start = float(sim.data.qpos[0])
         gym_return, steps = 0.0, 0
+        if on_step is not None:
+            on_step(env, steps)
         while True:
             try:
                 action = np.array(net.activate(obs.tolist()))
@@ -53,6 +70,8 @@ def rollout_gymnasium(genome: Genome, seed: int, episode: EpisodeConfig,
             gym_return += reward
             steps += 1
             leg.step(sim.data)
+            if on_step is not None:
+                on_step(env, steps)
             if terminated or truncated:
                 break
         x_end = float(sim.data.qpos[0])
