@@ -33,9 +33,10 @@ BUDGETS = {
     # Seconds per trial: a test of the whole pipeline, not of evolution.
     "smoke": Budget(16, 100, 160, "pipeline test: 3 algorithms x 2 trials in well under a "
                     "minute"),
-    # The README's published table: the largest run that fits ~35 minutes of these 2 shared
-    # cores for 3 algorithms x 3 trials (measured in docs/REPLICATION.md).
-    "small": Budget(50, 1000, 3000, "3 algorithms x 3 trials in about 35 minutes on 2 cores"),
+    # The README's published table: what fits ~35 minutes of these 2 shared cores for
+    # 3 algorithms x 4 trials (2 trials at a time; measured cost in docs/REPLICATION.md).
+    "small": Budget(50, 1000, 8000, "3 algorithms x 4 trials in about 35 minutes on 2 "
+                    "cores"),
     # The paper's set-up (section 4): population 200, 5000 control steps, frame skip 4 (the
     # presets' own). Its stopping condition reads "20,000 evaluations", but that is 100
     # generations of 200 while its curves run to generation ~5000 and NC-NEAT first reaches

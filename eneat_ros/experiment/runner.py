@@ -222,7 +222,9 @@ def run_experiment(manifest: Manifest, out: Path, jobs: int = 0, slots: int = 32
 
     open_experiment(out, manifest)
     trials = trials_of(manifest, out)
-    todo = [t for t in trials if read_result(t) is None]
+    # Trial 0 of every algorithm first: an experiment stopped early still compares them all.
+    todo = sorted((t for t in trials if read_result(t) is None),
+                  key=lambda t: (t.index, manifest.algorithms.index(t.algorithm)))
     total = sum(t.config.neat.max_evaluations for t in trials)
     done = sum(min(evaluations_done(t), t.config.neat.max_evaluations) for t in trials)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo) or 1))
