@@ -142,3 +142,16 @@ def test_a_failed_trial_is_reported_and_the_tables_still_come_out(done, tmp_path
     table = {r["algorithm"]: r for r in rows(out / "table1.csv")}
     assert table["CC-eNEAT"]["trials"] == "1" and table["NC-eNEAT"]["trials"] == "2"
     assert len(rows(out / "heldout.csv")) == 5
+
+
+def test_gym_reward_reports_return_against_steps(tmp_path):
+    out = tmp_path / "gym"
+    run = eneat("experiment", "--algorithms", "nc_eneat,nc_neat", "--trials", "1",
+                "--budget", "smoke", "--reward", "gym", "--out", str(out), "--quiet")
+    assert run.returncode == 0, run.stderr
+    assert "reward: gym" in (out / "nc_neat" / "trial-0" / "config.yaml").read_text()
+    held = rows(out / "heldout.csv")
+    assert [r["algorithm"] for r in held] == ["NC-eNEAT", "NC-NEAT"]
+    assert all(int(r["steps_used"]) > 0 for r in held)
+    assert "OpenAI ES" in (out / "heldout.md").read_text()
+    assert (out / "return_vs_steps.png").read_bytes().startswith(PNG)

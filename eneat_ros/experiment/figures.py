@@ -62,8 +62,24 @@ def figure4(data: dict[str, list[TrialData]]) -> plt.Figure:
     return fig
 
 
+def return_vs_steps(data: dict[str, list[TrialData]]) -> plt.Figure:
+    """Each trial's champion fitness against the environment steps it has used (with the
+    gym reward: the return, to set beside published step counts)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, (name, trials) in enumerate((k, v) for k, v in data.items() if v):
+        for j, t in enumerate(trials):
+            ax.plot(t.steps, t.champion, color=f"C{i}",
+                    label=ALGORITHMS[name] if j == 0 else None)
+    ax.set_xlabel("environment steps used")
+    ax.set_ylabel("champion fitness")
+    ax.set_title("champion fitness against environment steps, per trial")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
 def write_figures(data: dict[str, list[TrialData]], out: Path) -> list[Path]:
-    """figure4.png plus one PNG per panel; returns the paths written."""
+    """figure4.png, one PNG per panel and return_vs_steps.png; returns the paths."""
     paths = [out / "figure4.png"]
     fig = figure4(data)
     fig.savefig(paths[0], dpi=100)
@@ -75,4 +91,8 @@ def write_figures(data: dict[str, list[TrialData]], out: Path) -> list[Path]:
         paths.append(out / f"{name}.png")
         fig.savefig(paths[-1], dpi=100)
         plt.close(fig)
+    fig = return_vs_steps(data)
+    paths.append(out / "return_vs_steps.png")
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
     return paths

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +31,7 @@ class TrialData:
     champion: np.ndarray         # champion fitness per generation
     diversity: np.ndarray        # population diversity per generation
     generations: np.ndarray
+    steps: np.ndarray            # environment steps used, cumulative per generation
     result: dict
 
     @property
@@ -50,9 +52,13 @@ def load(manifest: Manifest, out: Path) -> dict[str, list[TrialData]]:
             continue
         lines = RunDirectory(trial.path).read_stats()
         col = lambda k: np.array([line[k] for line in lines], dtype=float)  # noqa: E731
+        steps = [json.loads(t)["steps"]
+                 for t in (trial.path / "steps.jsonl").read_text().splitlines()]
         data[trial.algorithm].append(TrialData(trial, col("evaluations"),
                                                col("champion_fitness"), col("diversity"),
-                                               col("generation"), result))
+                                               col("generation"),
+                                               np.array(steps[:len(lines)], dtype=float),
+                                               result))
     return data
 
 
@@ -123,6 +129,12 @@ def effort(data: dict[str, list[TrialData]]) -> dict:
         for unit in ("evaluations", "generation"):
             r[f"reduction_{unit}_pct"] = 100.0 * (1.0 - r[unit] / reached[slowest][unit])
     return {"threshold": float(threshold), "slowest": slowest, "algorithms": reached}
+
+
+GYM_REFERENCE = (
+    "\nFor comparison (the fitness here is the gym return): OpenAI ES (Salimans et al. "
+    "2017) reaches a Walker2d return of about 3830 after about 38M environment steps, in "
+    "the standard 1000-step episode (the gym_1000 columns); see return_vs_steps.png.\n")
 
 
 def heldout_rows(data: dict[str, list[TrialData]]) -> list[dict]:
@@ -203,5 +215,6 @@ def write_reports(manifest: Manifest, out: Path, failures: dict[str, str]) -> di
         "\nEach trial's champion on 10 episode seeds it never saw (episode_seed(trial seed "
         "+ 10**6, k)), in its training episode and in the standard 1000-step Walker2d-v5 "
         "episode; means (stds in heldout.csv). steps_used: environment steps of all the "
-        "trial's training evaluations.\n\n" + markdown(h, cols))
+        "trial's training evaluations.\n\n" + markdown(h, cols) +
+        (GYM_REFERENCE if manifest.reward == "gym" else ""))
     return {"data": data, "table1": t1, "tests": tests, "effort": e, "heldout": h}
