@@ -24,6 +24,7 @@ def _best_per_trial(ax, data: dict[str, list[TrialData]]) -> None:
         trials = data[name]
         x = np.array([t.trial.index for t in trials]) + (i - (len(present) - 1) / 2) * width
         ax.bar(x, [t.final_fitness for t in trials], width, label=ALGORITHMS[name])
+    ax.set_xticks(sorted({t.trial.index for ts in data.values() for t in ts}))
     ax.set_xlabel("trial")
     ax.set_ylabel("best fitness")
     ax.set_title("(a) best individual per trial")
@@ -37,10 +38,10 @@ def _trend(ax, data: dict[str, list[TrialData]], what: str, title: str, band: bo
             continue
         values = on_grid(trials, g, what)
         mean = np.nanmean(values, axis=0)
-        (line,) = ax.plot(g, mean, label=ALGORITHMS[name])
+        (line,) = ax.plot(g, mean, label=ALGORITHMS[name], drawstyle="steps-post")
         if band and len(trials) > 1:
             ax.fill_between(g, np.nanmin(values, axis=0), np.nanmax(values, axis=0),
-                            color=line.get_color(), alpha=0.2, linewidth=0)
+                            color=line.get_color(), alpha=0.2, linewidth=0, step="post")
     ax.set_xlabel("evaluations")
     ax.set_title(title)
     ax.legend()
