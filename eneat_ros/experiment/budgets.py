@@ -33,6 +33,9 @@ BUDGETS = {
     # Seconds per trial: a test of the whole pipeline, not of evolution.
     "smoke": Budget(16, 100, 160, "pipeline test: 3 algorithms x 2 trials in well under a "
                     "minute"),
+    # A quarter of an hour: the gym-reward comparison, whose walkers learn to stand and so
+    # run every episode to its 1000 steps (several times small's cost per evaluation).
+    "tiny": Budget(30, 1000, 3000, "2 algorithms x 2 trials in about 15 minutes on 2 cores"),
     # The README's published table: what fits ~35 minutes of these 2 shared cores for
     # 3 algorithms x 4 trials (2 trials at a time; measured cost in docs/REPLICATION.md).
     "small": Budget(50, 1000, 8000, "3 algorithms x 4 trials in about 35 minutes on 2 "
