@@ -1,8 +1,6 @@
 """eNEAT and canonical reproduction semantics on hand-made fitness values."""
-import math
 
 import numpy as np
-import pytest
 
 from eneat_ros.neat.config import NeatConfig
 from eneat_ros.neat.innovation import InnovationTracker

@@ -93,7 +93,7 @@ def test_killed_simulator_and_late_simulator(tmp_path, children, reference):
     ev = evolver(children, tmp_path, heartbeat_timeout_s=2.0)
     ev.wait_for_line("generation 0:", timeout=120)
     victim.proc.send_signal(signal.SIGKILL)          # mid-run, with work outstanding
-    late = simulator(children, "late")
+    simulator(children, "late")
     assert wait_exit(ev) == 0
     assert "victim went silent" in ev.output() and "simulator late joined" in ev.output()
     same_run(RunDirectory(tmp_path), reference)

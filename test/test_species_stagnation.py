@@ -1,5 +1,4 @@
 """Speciation (nearest representative within the threshold) and stagnation."""
-import numpy as np
 
 from eneat_ros.neat.config import NeatConfig
 from eneat_ros.neat.species import Species, SpeciesSet
