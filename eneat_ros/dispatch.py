@@ -103,9 +103,10 @@ class Dispatcher:
             for worker_id in sorted(room):
                 if not todo:
                     break
-                # Proportional share of what is left, at most one batch of the worker's slots.
-                n = min(room[worker_id], self.workers[worker_id].slots,
-                        max(1, math.ceil(share * room[worker_id] / total_room)), len(todo))
+                # Proportional share of what is left, in one request: a simulator given its
+                # whole share at once keeps its slots refilled to the end of the generation.
+                n = min(room[worker_id], max(1, math.ceil(share * room[worker_id] / total_room)),
+                        len(todo))
                 keys, todo = tuple(todo[:n]), todo[n:]
                 out.append(self._issue(worker_id, keys, now))
         return out
