@@ -157,7 +157,9 @@ def heldout_rows(data: dict[str, list[TrialData]]) -> list[dict]:
 # --------------------------------------------------------------------------- writing
 def _fmt(v) -> str:
     if isinstance(v, float):
-        return "n/a" if math.isnan(v) else f"{v:.4g}" if abs(v) < 0.1 or abs(v) >= 1000 else f"{v:.3f}"
+        if math.isnan(v):
+            return "n/a"
+        return f"{v:.4g}" if abs(v) < 0.1 or abs(v) >= 1000 else f"{v:.3f}"
     return str(v)
 
 
