@@ -45,7 +45,9 @@ class Species:
 class SpeciesSet:
     def __init__(self) -> None:
         self.species: dict[int, Species] = {}
-        self.representatives: dict[int, Genome] = {}   # genome key -> copy of the genome
+        # genome key -> genome; kept after the genome leaves the population (canonical NEAT),
+        # shared, not copied: a genome never changes once it has been evaluated.
+        self.representatives: dict[int, Genome] = {}
         self.next_key = 1
 
     def species_of(self) -> dict[int, int]:
@@ -96,7 +98,7 @@ class SpeciesSet:
             s.members = sorted(members[sid])
             new_species[sid] = s
         self.species = new_species
-        self.representatives = {keys[row]: population[keys[row]].copy() for row in reps.values()}
+        self.representatives = {keys[row]: population[keys[row]] for row in reps.values()}
 
     def choose_random_representatives(self, population: dict[int, Genome],
                                       rng: np.random.Generator) -> None:
@@ -104,7 +106,7 @@ class SpeciesSet:
         for sid in sorted(self.species):
             s = self.species[sid]
             s.representative = s.members[int(rng.integers(len(s.members)))]
-        self.representatives = {s.representative: population[s.representative].copy()
+        self.representatives = {s.representative: population[s.representative]
                                 for s in self.species.values()}
 
     def remove(self, sid: int) -> None:
