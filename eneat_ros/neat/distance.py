@@ -17,27 +17,46 @@ from __future__ import annotations
 import numpy as np
 
 from .config import NeatConfig
+from .activations import ACTIVATIONS, AGGREGATIONS
 from .genome import Genome
 
 
+# Fixed codes for activation and aggregation names, so a genome's gene arrays can be built
+# once and reused (each column compares only with itself).
+_CODES = {name: i for i, name in enumerate(sorted(ACTIVATIONS) + sorted(AGGREGATIONS))}
+
+GeneArrays = tuple  # (innovations, [weight, enabled], node ids, [bias, response, act, agg])
+
+
+def gene_arrays(genome: Genome) -> GeneArrays:
+    conns = list(genome.connections.values())
+    nodes = list(genome.nodes.values())
+    return (np.fromiter((c.innovation for c in conns), np.int64, len(conns)),
+            np.array([(c.weight, c.enabled) for c in conns], float).reshape(-1, 2),
+            np.fromiter((n.id for n in nodes), np.int64, len(nodes)),
+            np.array([(n.bias, n.response, _CODES[n.activation], _CODES[n.aggregation])
+                      for n in nodes], float).reshape(-1, 4))
+
+
 class DistanceTable:
-    def __init__(self, genomes: list[Genome], config: NeatConfig):
+    """`cache` maps genome keys to their gene arrays; a genome never changes once it has
+    been evaluated, so speciation reuses the parents' arrays from one generation to the next
+    (missing entries are added)."""
+
+    def __init__(self, genomes: list[Genome], config: NeatConfig,
+                 cache: dict[int, GeneArrays] | None = None):
         self.keys = [g.key for g in genomes]
         self.row = {k: i for i, k in enumerate(self.keys)}
         self._cw = config.compatibility_weight_coefficient
         self._cd = config.compatibility_disjoint_coefficient
-        # Flatten every gene of every genome into columns (one pass each, no per-gene numpy
-        # calls), then scatter into dense [genome, gene] matrices in one go.
-        conns = [c for g in genomes for c in g.connections.values()]
-        nodes = [nd for g in genomes for nd in g.nodes.values()]
-        codes: dict[str, int] = {}
-        self._c_has, self._c_val = _dense(
-            [len(g.connections) for g in genomes], [c.innovation for c in conns],
-            [(c.weight, c.enabled) for c in conns], 2)
-        self._n_has, self._n_val = _dense(
-            [len(g.nodes) for g in genomes], [nd.id for nd in nodes],
-            [(nd.bias, nd.response, codes.setdefault(nd.activation, len(codes)),
-              codes.setdefault(nd.aggregation, len(codes))) for nd in nodes], 4)
+        cache = {} if cache is None else cache
+        arrays = []
+        for g in genomes:
+            if g.key not in cache:
+                cache[g.key] = gene_arrays(g)
+            arrays.append(cache[g.key])
+        self._c_has, self._c_val = _dense([a[0] for a in arrays], [a[1] for a in arrays])
+        self._n_has, self._n_val = _dense([a[2] for a in arrays], [a[3] for a in arrays])
         self._c_count = self._c_has.sum(axis=1)
         self._n_count = self._n_has.sum(axis=1)
 
@@ -65,14 +84,15 @@ class DistanceTable:
         return self.from_row(self.row[key])
 
 
-def _dense(counts: list[int], ids: list[int], values: list[tuple], width: int):
-    """(present[genome, gene], values[genome, gene, width]) from per-genome gene lists."""
-    rows = np.repeat(np.arange(len(counts)), counts)
-    columns, cols = np.unique(np.asarray(ids, dtype=np.int64), return_inverse=True)
-    has = np.zeros((len(counts), len(columns)), bool)
-    val = np.zeros((len(counts), len(columns), width))
+def _dense(ids: list[np.ndarray], values: list[np.ndarray]):
+    """(present[genome, gene], values[genome, gene, width]) from per-genome gene arrays."""
+    rows = np.repeat(np.arange(len(ids)), [len(i) for i in ids])
+    columns, cols = np.unique(np.concatenate(ids), return_inverse=True)
+    width = values[0].shape[1]
+    has = np.zeros((len(ids), len(columns)), bool)
+    val = np.zeros((len(ids), len(columns), width))
     has[rows, cols] = True
-    val[rows, cols] = np.asarray(values, float).reshape(-1, width)
+    val[rows, cols] = np.concatenate(values)
     return has, val
 
 

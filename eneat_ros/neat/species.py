@@ -49,6 +49,7 @@ class SpeciesSet:
         # shared, not copied: a genome never changes once it has been evaluated.
         self.representatives: dict[int, Genome] = {}
         self.next_key = 1
+        self._genes: dict = {}     # genome key -> distance.gene_arrays, reused across calls
 
     def species_of(self) -> dict[int, int]:
         """genome key -> species key."""
@@ -61,7 +62,8 @@ class SpeciesSet:
         n = len(keys)
         # Old representatives that left the pool still take part, as extra rows of the table.
         gone = [g for k, g in sorted(self.representatives.items()) if k not in population]
-        table = DistanceTable([population[k] for k in keys] + gone, config)
+        table = DistanceTable([population[k] for k in keys] + gone, config, self._genes)
+        self._genes = {k: self._genes[k] for k in table.keys}
         unassigned = np.zeros(len(table.keys), bool)
         unassigned[:n] = True
         reps: dict[int, int] = {}                 # species key -> representative row
