@@ -23,9 +23,12 @@ class ConfigError(ValueError):
 
 
 def param(default: Any, description: str, *, min: float | None = None,
-          max: float | None = None, choices: tuple | None = None) -> Any:
-    """A config key: its default, a one-line description and its allowed values."""
-    meta = {"description": description, "min": min, "max": max, "choices": choices}
+          max: float | None = None, choices: tuple | None = None,
+          allow_inf: bool = False) -> Any:
+    """A config key: its default, a one-line description and its allowed values (numbers
+    must be finite unless `allow_inf`)."""
+    meta = {"description": description, "min": min, "max": max, "choices": choices,
+            "allow_inf": allow_inf}
     if isinstance(default, (list, tuple)):
         return field(default_factory=lambda: tuple(default), metadata=meta)
     return field(default=default, metadata=meta)
@@ -46,7 +49,8 @@ class NeatConfig:
     max_generations: int = param(0, "stop after this many generations (0: no limit)", min=0)
     max_evaluations: int = param(0, "stop once this many evaluations are done (0: no limit)",
                                  min=0)
-    fitness_threshold: float = param(math.inf, "stop when the best fitness reaches this (inf: never)")
+    fitness_threshold: float = param(math.inf, "stop when the best fitness reaches this "
+                                     "(inf: never)", allow_inf=True)
     num_inputs: int = param(17, "network inputs (Walker2d observation: 17)", min=1)
     num_outputs: int = param(6, "network outputs (Walker2d actions: 6)", min=1)
     initial_connection_fraction: float = param(
@@ -132,8 +136,7 @@ class NeatConfig:
                                               "before merging (1: plain mu+lambda)", min=1)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check(f, getattr(self, f.name))
+        check_fields(self)
         for attr in ("weight", "bias", "response"):
             lo, hi = getattr(self, f"{attr}_min_value"), getattr(self, f"{attr}_max_value")
             if lo > hi:
@@ -243,12 +246,19 @@ def _coerce(f: dataclasses.Field, value: Any, where: str) -> Any:
     raise TypeError(f"unsupported config field type for {f.name}")
 
 
+def check_fields(config) -> None:
+    """Check every field of a config dataclass against its metadata (range, choices,
+    finiteness); raises ConfigError naming the key, the value and what is allowed."""
+    for f in dataclasses.fields(config):
+        _check(f, getattr(config, f.name))
+
+
 def _check(f: dataclasses.Field, value: Any) -> None:
     meta = f.metadata
     lo, hi, choices = meta.get("min"), meta.get("max"), meta.get("choices")
     if isinstance(value, float) and math.isnan(value):
         raise ConfigError(f"{f.name} = nan: not a number")
-    if isinstance(value, float) and math.isinf(value) and f.name != "fitness_threshold":
+    if isinstance(value, float) and math.isinf(value) and not meta.get("allow_inf"):
         raise ConfigError(f"{f.name} = {value}: must be finite")
     if lo is not None and value < lo or hi is not None and value > hi:
         bounds = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"

@@ -6,11 +6,10 @@ Independent Leg reward gives the derivation.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from ..neat.config import ConfigError, _check, build, param, to_mapping
+from ..neat.config import ConfigError, build, check_fields, param, to_mapping
 
 REWARDS = ("independent_leg", "distance", "gym")
 
@@ -49,8 +48,7 @@ class EpisodeConfig:
                               "weight around th_l", min=1e-6)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check(f, getattr(self, f.name))
+        check_fields(self)
         for what in ("z", "angle"):
             lo, hi = getattr(self, f"healthy_{what}_min"), getattr(self, f"healthy_{what}_max")
             if lo >= hi:
