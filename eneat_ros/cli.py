@@ -18,6 +18,13 @@ from .neat.genome import GenomeError
 PACKAGE_CONFIG = Path(__file__).resolve().parents[1] / "config"
 
 
+def _progress(best: float, mean: float, diversity: float, species: int, evaluations: int,
+              rate: float) -> str:
+    """The progress bar's text for a generation (train and launch show the same)."""
+    return (f"best {best:.3f} mean {mean:.3f} div {diversity:.3f} species {species} "
+            f"evals {evaluations} ({rate:.0f}/s)")
+
+
 def _train(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -32,10 +39,9 @@ def _train(args: argparse.Namespace) -> int:
     with tqdm(total=total, unit="gen", dynamic_ncols=True, disable=args.quiet) as bar:
         def on_generation(line: dict) -> None:
             bar.update(1)
-            bar.set_postfix_str(
-                f"best {line['best_fitness']:.3f} mean {line['mean_fitness']:.3f} "
-                f"div {line['diversity']:.3f} species {len(line['species'])} "
-                f"evals {line['evaluations']} ({line['evaluations_per_second']:.0f}/s)")
+            bar.set_postfix_str(_progress(
+                line["best_fitness"], line["mean_fitness"], line["diversity"],
+                len(line["species"]), line["evaluations"], line["evaluations_per_second"]))
         evo = train(config, run_dir, resume=args.resume, slots=args.slots, threads=args.threads,
                     on_generation=on_generation)
     champ = evo.champion
@@ -55,9 +61,7 @@ def _launch(args: argparse.Namespace) -> int:
     config = RunConfig.from_file(args.config, seed=args.seed, max_generations=args.generations,
                                  max_evaluations=args.evaluations)
     run_dir = RunDirectory(args.run_dir or Path("runs") / f"{Path(args.config).stem}-ros")
-    if run_dir.checkpoint_path.exists() and not args.resume:
-        raise ConfigError(f"{run_dir.path} already holds a run (checkpoint.json): pass "
-                          "--resume, or choose another --run-dir")
+    run_dir.check_resumable(args.resume)
     params = {"config_file": str(Path(args.config).resolve()), "seed": config.seed,
               "max_generations": config.neat.max_generations,
               "max_evaluations": config.neat.max_evaluations,
@@ -66,10 +70,9 @@ def _launch(args: argparse.Namespace) -> int:
               disable=args.quiet) as bar:
         def on_stats(msg) -> None:
             bar.n = msg.generation + 1
-            bar.set_postfix_str(
-                f"best {msg.best_fitness:.3f} mean {msg.mean_fitness:.3f} "
-                f"div {msg.diversity:.3f} species {msg.species_count} evals {msg.evaluations} "
-                f"({msg.evaluations_per_second:.0f}/s)")
+            bar.set_postfix_str(_progress(
+                msg.best_fitness, msg.mean_fitness, msg.diversity, msg.species_count,
+                msg.evaluations, msg.evaluations_per_second))
             bar.refresh()
         code = launch(params, args.simulators, slots=args.slots, threads=args.threads,
                       on_stats=on_stats)

@@ -46,10 +46,8 @@ class RunDirectory:
         """A new Evolution, or (resume) the one in the checkpoint. Raises ConfigError when the
         directory holds a different run or a run without `resume`, CheckpointError when its
         files are damaged; nothing on disk is changed before the checks pass."""
+        self.check_resumable(resume)
         if self.checkpoint_path.exists():
-            if not resume:
-                raise ConfigError(f"{self.path} already holds a run (checkpoint.json): resume "
-                                  "it, or choose another run directory")
             return self._resume(config)
         if resume:
             log.info("%s: no checkpoint yet, starting a new run", self.path)
@@ -57,6 +55,12 @@ class RunDirectory:
         self.config_path.write_text(yaml.safe_dump(config.to_mapping(), sort_keys=True))
         self.stats_path.write_text("")
         return Evolution(config.neat, config.seed)
+
+    def check_resumable(self, resume: bool) -> None:
+        """Refuse to start a new run over an existing one (ConfigError)."""
+        if self.checkpoint_path.exists() and not resume:
+            raise ConfigError(f"{self.path} already holds a run (checkpoint.json): resume "
+                              "it, or choose another run directory")
 
     def _resume(self, config: RunConfig) -> Evolution:
         evo = load_checkpoint(self.checkpoint_path)

@@ -33,7 +33,7 @@ from ..run_dir import RunDirectory
 from ..sim.batch import BatchEvaluator
 from ..sim.config import EpisodeConfig
 from ..sim.seeds import episode_seed
-from .budgets import ALGORITHMS, algorithm_preset, budget
+from .budgets import algorithm_preset, budget
 
 HELDOUT_EPISODES = 10
 HELDOUT_SEED_OFFSET = 10 ** 6   # held-out seeds: episode_seed(trial seed + offset, k)
