@@ -14,15 +14,11 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from eneat_ros.nodes.common import LATCHED_QOS, WORK_QOS, NodeExit, run
 
 from eneat_interfaces.msg import EvaluationRequest, EvaluationResult, GenomeEvaluation
 from eneat_interfaces.msg import PopulationStats
 
-WORK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def wait_matched(publisher, timeout=20.0):
@@ -78,35 +74,17 @@ def latch(node, generations):
     print(f"PUBLISHED {generations}", flush=True)
 
 
-def main(argv):
-    rclpy.init()
+def make_node(argv):
     node = rclpy.create_node("interfaces_peer")
-    # The executor exists before READY is printed: a SIGINT right after READY shuts the context
-    # down, and creating an executor then (as rclpy.spin(node) does) raises RCLError, where
-    # spinning an existing executor just returns.
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        if argv[1] == "simulator":
-            simulator(node)
-        elif argv[1] == "latch":
-            latch(node, int(argv[2]))
-        else:
-            raise SystemExit(f"unknown mode {argv[1]!r}")
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # rclpy's SIGINT handler shuts the context down from another thread; if that lands while
-        # the executor builds its wait set, spin raises RCLError (a RuntimeError) instead of
-        # ExternalShutdownException (a known rclpy race). After a shutdown it is a clean exit.
-        if rclpy.ok():
-            raise
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    if argv[1] == "simulator":
+        simulator(node)
+    elif argv[1] == "latch":
+        latch(node, int(argv[2]))
+    else:
+        raise NodeExit(2, f"unknown mode {argv[1]!r}")
+    return node
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    # The package's own node runner: executor made before READY, clean exit on SIGINT/SIGTERM.
+    run(lambda: make_node(sys.argv), "interfaces_peer")

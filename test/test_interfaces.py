@@ -3,19 +3,16 @@ import math
 import sys
 
 import pytest
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from eneat_interfaces.msg import (EpisodeSettings, EvaluationRequest, EvaluationResult, Genome,
                                   PopulationStats)
 from eneat_ros.neat.genome import ConnectionGene, NodeGene
 from eneat_ros.neat.genome import Genome as GenomeData
+from eneat_ros.nodes.common import LATCHED_QOS, WORK_QOS
 
 from ros_helpers import TEST_DIR, to_plain
 
 PEER = str(TEST_DIR / "interfaces_peer.py")
-WORK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 # Genome.msg field -> (section, column) of Genome.to_dict()
 GENOME_FIELDS = {
