@@ -16,7 +16,7 @@ setup(
         (f"share/{package_name}/config", glob("config/*.yaml")),
         (f"share/{package_name}/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "PyYAML"],
+    install_requires=["setuptools", "numpy", "numba", "PyYAML"],
     zip_safe=True,
     maintainer="eneat_ros engineers",
     maintainer_email="eng@eneat-ros.dev",

@@ -53,13 +53,15 @@ def measure(activation: str, steps: int = 50, repeats: int = 5) -> list[tuple[st
     rows.append(("compile_genome (validate, prune, order)", us(t_compile, n)))
     nets = [compile_genome(g) for g in genomes]
     batch = BatchedNetworks(256, 17, 6)
-    batch.preload(nets)            # the layout grows once, as in a rollout's first chunk
+    for k, net in enumerate(nets):  # the rows grow to fit, as in a rollout's first loads
+        batch.set(k % 256, net)
     fresh = [[compile_genome(g) for g in genomes] for _ in range(repeats)]
-    t_pack = best_of(repeats, lambda: batch.preload(fresh.pop()))
-    rows.append(("BatchedNetworks.preload (bulk pack, 512 at once)", us(t_pack, n)))
+    t_first = best_of(repeats, lambda: [batch.set(k % 256, net)
+                                        for k, net in enumerate(fresh.pop())])
+    rows.append(("BatchedNetworks.set, first load (packs the network)", us(t_first, n)))
     t_set = best_of(repeats, lambda: [batch.set(k % 256, nets[k]) for k in range(n)])
-    rows.append(("BatchedNetworks.set (load a packed network into a slot)", us(t_set, n)))
-    rows.append(("refill: compile + preload + set", us(t_compile + t_pack + t_set, n)))
+    rows.append(("BatchedNetworks.set, network loaded before", us(t_set, n)))
+    rows.append(("refill: compile + first set", us(t_compile + t_first, n)))
     t = best_of(repeats, lambda: [FeedForwardNetwork.create(g) for g in genomes])
     rows.append(("FeedForwardNetwork.create (ours, reference)", us(t, n)))
     t = best_of(repeats, lambda: [neat.nn.FeedForwardNetwork.create(g, cfg)

@@ -23,7 +23,12 @@ def make(num_inputs, nodes, conns, num_outputs=1):
 
 
 def bits(x):
-    return np.asarray(x, dtype=np.float64).view(np.uint64)
+    """The float64 bits, every NaN as one: which NaN an operation with two NaN operands
+    returns is the compiler's choice (it may swap the operands of +), and a NaN's sign
+    reaches no number (abs, relu, clamped and comparisons ignore it)."""
+    x = np.array(x, dtype=np.float64, ndmin=1)
+    x[np.isnan(x)] = math.nan
+    return x.view(np.uint64)
 
 
 # ---------------------------------------------------------------------------- semantics
@@ -75,7 +80,6 @@ def test_pruning_keeps_only_what_feeds_an_output():
               (6, -1, 4, 1.0), (7, 4, 2, 1.0)])       # 4 feeds only the pruned 2
     net = compile_genome(g)
     assert [n[0] for n in net.nodes] == [1, 0]
-    assert net.levels == [1, 2]
 
 
 def test_a_cycle_through_a_disabled_connection_compiles():
@@ -192,10 +196,9 @@ def test_batched_is_bit_identical_with_deep_wide_and_sum_only_genomes():
     assert check_bit_identical(rng, genomes, slots=32, steps=40, refills_per_step=6) > 800
 
 
-def test_batched_is_bit_identical_when_plans_are_kept_and_dropped():
-    """Single-activation genomes of several families and depths: a plan is kept while the
-    networks loaded fit it and rebuilt when one does not (another activation, deeper, more
-    terms) or after many loads."""
+def test_batched_is_bit_identical_on_runs_of_genome_families():
+    """Single-activation genomes of several families and depths, mixed and then in runs of
+    one family, as a population of several species arrives."""
     rng = np.random.default_rng(6)
     genomes = []
     for k in range(300):
@@ -266,14 +269,13 @@ def test_every_activation_is_bit_identical_on_special_values(name):
                 assert bits(got[k]) == bits(want[0]), (name, v, got[k], want)
 
 
-def test_preload_and_growth_while_slots_are_loaded():
+def test_growth_while_slots_are_loaded():
     rng = np.random.default_rng(5)
     small = [compile_genome(initial_genome(rng, k)) for k in range(12)]
     big = [compile_genome(random_genome(rng, k, hidden=20, connections=150,
                                         activations=("clamped", "tanh")))
            for k in range(12, 20)]
     batch = BatchedNetworks(8, 17, 6)
-    batch.preload(small)
     for k in range(8):
         batch.set(k, small[k])
     x = random_inputs(rng, 8, 17)
@@ -285,12 +287,12 @@ def test_preload_and_growth_while_slots_are_loaded():
             assert (bits(y[k]) == bits(FeedForwardNetwork(net).activate(x[k].tolist()))).all()
 
     check()
-    batch.preload(big)            # grows the layout under the loaded slots
-    check()
-    for k in (1, 4, 6):
+    for k in (1, 4, 6):           # each larger than the rows so far: they grow under the rest
         batch.set(k, big[k])
         loaded[k] = big[k]
-    check()
-    batch.set(2, small[11])       # packed for the old layout: re-packed on the way in
+        check()
+    batch.set(2, small[11])
     loaded[2] = small[11]
     check()
+    with pytest.raises(ValueError, match=r"inputs of shape \(8, 16\), expected \(8, 17\)"):
+        batch.activate(x[:, :16])

@@ -28,14 +28,15 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from typing import Callable, Sequence
 
 import mujoco
+import numba
 import numpy as np
 from mujoco import batch as mjbatch
 
 from ..neat.evaluation import Evaluation
 from ..neat.genome import Genome, GenomeError
-from ..neat.network import BatchedNetworks, CompiledNetwork, compile_genome
+from ..neat.network import BatchedNetworks, CompiledNetwork, compile_genome, evaluate_slot
 from .config import EpisodeConfig
-from .rewards import GymReward, IndependentLeg
+from .rewards import GymReward, IndependentLeg, gym_step, is_healthy, leg_step
 from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
 from .seeds import initial_state
 
@@ -73,9 +74,6 @@ class _Lane:
                                   n=slots)
         self.gym = GymReward(dt, (episode.healthy_z_min, episode.healthy_z_max),
                              (episode.healthy_angle_min, episode.healthy_angle_max))
-        nq = model.nq
-        self.obs = np.zeros((slots, nq - 1 + model.nv))
-        self.obs_pos, self.obs_vel = self.obs[:, :nq - 1], self.obs[:, nq - 1:]
         self.job = np.full(slots, -1)           # index of the job in each slot, -1: idle
         self.key = [0] * slots                  # its genome's key
         self.steps = np.zeros(slots, np.int64)
@@ -83,7 +81,8 @@ class _Lane:
         self.x_start = np.zeros(slots)
         self.x_before = np.zeros(slots)
         self.action = np.zeros((slots, NUM_OUTPUTS))
-        self.errors: dict[int, str] = {}        # slot -> why its episode failed
+        self.done = np.zeros(slots, bool)
+        self.errors: dict[int, str] = {}        # busy slot -> why its episode failed
         self.ids: np.ndarray | None = None      # slots to step; None: all
 
     @property
@@ -103,7 +102,6 @@ class _Lane:
                 self.qpos[slot], self.qvel[slot] = initial_state(seed, self.init_qpos,
                                                                  self.init_qvel, noise)
                 self.job[slot] = job
-                self.errors.pop(slot, None)
             self.leg.reset_many(ids, self.qpos)
             self.x_start[ids] = self.qpos[ids, 0]
             self.steps[ids] = 0
@@ -113,15 +111,10 @@ class _Lane:
 
     def act(self) -> None:
         """Observe and decide: the controls of every busy slot (main thread)."""
-        self.obs_pos[:] = self.qpos[:, 1:]
-        np.clip(self.qvel, -10.0, 10.0, out=self.obs_vel)
-        self.action[:] = self.nets.activate(self.obs)
-        if self.nets.overflow.any():
+        if _act(self.job, self.qpos, self.qvel, self.nets.arrays, self.action, self.ctrl,
+                self.x_before, self.nets.overflow):
             for slot in np.flatnonzero(self.nets.overflow & (self.job >= 0)).tolist():
                 self.errors.setdefault(slot, overflow_error(int(self.steps[slot])))
-                self.action[slot] = 0.0   # the episode is over; spare MuJoCo the NaNs
-        self.ctrl[:] = self.action
-        self.x_before[:] = self.qpos[:, 0]
 
     def physics(self) -> None:
         """One control step of every busy slot (a worker thread: the GIL is released)."""
@@ -134,30 +127,79 @@ class _Lane:
     def account(self) -> list[tuple[int, int, Evaluation]]:
         """Rewards of the step just simulated; the episodes that ended, as (slot, job,
         evaluation) with the evaluation built from this lane's counters."""
-        healthy = self.gym.healthy(self.qpos)
-        self.gym_return += self.gym(self.x_before, self.qpos, self.action, healthy)
-        self.leg.step_many(self.qpos, self.xanchor, self.geom_xpos, self.geom_xmat)
-        self.steps += 1
-        done = self.steps >= self.episode.max_steps
-        if self.episode.terminate_when_unhealthy:
-            done |= ~healthy
-        done &= self.job >= 0
+        ended = _account(self.job, self.qpos, self.xanchor, self.geom_xpos, self.geom_xmat,
+                         self.x_before, self.action, self.gym.kernel_args,
+                         self.leg.kernel_args, self.gym_return, self.steps,
+                         self.episode.max_steps, self.episode.terminate_when_unhealthy,
+                         self.done)
         for slot in self.errors:
-            done[slot] = True
-        ended = []
-        if done.any():
-            leg = self.leg.values()
-            for slot in np.flatnonzero(done).tolist():
-                key, error = self.key[slot], self.errors.get(slot)
-                if error is None:
-                    x_end = float(self.qpos[slot, 0])
-                    result = evaluation(key, self.episode, leg[slot], self.gym_return[slot],
-                                        x_end - self.x_start[slot], self.steps[slot], x_end)
-                else:
-                    result = failed(key, error)
-                ended.append((slot, int(self.job[slot]), result))
-                self.job[slot] = -1
-        return ended
+            if not self.done[slot]:
+                self.done[slot] = True
+                ended += 1
+        if not ended:
+            return []
+        leg = self.leg.values()
+        results = []
+        for slot in np.flatnonzero(self.done).tolist():
+            key, error = self.key[slot], self.errors.pop(slot, None)
+            if error is None:
+                x_end = float(self.qpos[slot, 0])
+                result = evaluation(key, self.episode, leg[slot], self.gym_return[slot],
+                                    x_end - self.x_start[slot], self.steps[slot], x_end)
+            else:
+                result = failed(key, error)
+            results.append((slot, int(self.job[slot]), result))
+            self.job[slot] = -1
+        return results
+
+
+@numba.njit(cache=True, nogil=True)
+def _act(job, qpos, qvel, nets, action, ctrl, x_before, overflow):
+    """Every busy slot's observation as Walker2d-v5 builds it (qpos[1:], then qvel clipped
+    to +-10 as np.clip clips: NaN stays NaN), its network's action, written to the
+    controls. A network that overflows gets overflow[k] set and a zero action (its episode
+    ends with an error; MuJoCo is spared the NaNs). Returns how many overflowed."""
+    ints, floats, values = nets
+    nq, nv = qpos.shape[1], qvel.shape[1]
+    overflowed = 0
+    for k in range(job.size):
+        if job[k] < 0:
+            continue
+        obs = values[k]
+        for i in range(1, nq):
+            obs[i - 1] = qpos[k, i]
+        for i in range(nv):
+            v = qvel[k, i]
+            obs[nq - 1 + i] = -10.0 if v < -10.0 else (10.0 if v > 10.0 else v)
+        if not evaluate_slot(ints[k], floats[k], obs, nq - 1 + nv, action[k]):
+            overflow[k] = True
+            action[k, :] = 0.0
+            overflowed += 1
+        ctrl[k, :] = action[k]
+        x_before[k] = qpos[k, 0]
+    return overflowed
+
+
+@numba.njit(cache=True, nogil=True)
+def _account(job, qpos, xanchor, geom_xpos, geom_xmat, x_before, action, gym, leg,
+             gym_return, steps, max_steps, terminate, done):
+    """The step's rewards for every busy slot, in the reference loop's order (health, gym
+    reward, Independent Leg, step count); done[k] marks the episodes that ended (length or
+    health). Returns how many."""
+    dt, bounds = gym
+    ended = 0
+    for k in range(job.size):
+        done[k] = False
+        if job[k] < 0:
+            continue
+        healthy = is_healthy(k, qpos, bounds)
+        gym_return[k] += gym_step(k, x_before, qpos, action, healthy, dt)
+        leg_step(k, qpos, xanchor, geom_xpos, geom_xmat, *leg)
+        steps[k] += 1
+        if steps[k] >= max_steps or (terminate and not healthy):
+            done[k] = True
+            ended += 1
+    return ended
 
 
 class BatchEvaluator:
@@ -203,7 +245,7 @@ class BatchEvaluator:
         whose network overflows or simulation fails, gets an Evaluation with `error` set
         (fitness -inf); the others are unaffected. `progress(n)` is told of every n
         evaluations completed (e.g. a tqdm bar's `update`)."""
-        queue = _Queue(jobs, [lane.nets for lane in self._lanes], progress)
+        queue = _Queue(jobs, progress)
 
         def fill(lane: _Lane, free: list[int]) -> None:
             starts = []
@@ -249,14 +291,12 @@ class BatchEvaluator:
 
 
 class _Queue:
-    """The jobs of one evaluate() call: compiled a chunk at a time, just ahead of need, and
-    preloaded into every lane's networks in one vectorised pack per chunk."""
+    """The jobs of one evaluate() call, compiled a chunk at a time just ahead of need."""
 
     CHUNK = 256
 
-    def __init__(self, jobs: Sequence[Job], nets: list[BatchedNetworks],
-                 progress: Callable[[int], object] | None):
-        self.jobs, self.nets, self.progress = jobs, nets, progress
+    def __init__(self, jobs: Sequence[Job], progress: Callable[[int], object] | None):
+        self.jobs, self.progress = jobs, progress
         self.results: list[Evaluation | None] = [None] * len(jobs)
         self.ready: collections.deque = collections.deque()
         self.compiled = 0
@@ -275,8 +315,6 @@ class _Queue:
                     self.ready.append((i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS), seed))
                 except GenomeError as exc:
                     failures.append((i, failed(genome.key, str(exc))))
-            for nets in self.nets:
-                nets.preload([net for _, net, _ in self.ready])
             self.record(failures)
         return self.ready.popleft() if self.ready else None
 

@@ -9,16 +9,18 @@ arithmetic, hence the same bits) serves the batched rollout and a plain gymnasiu
     ... obs, r, term, trunc, _ = env.step(action); leg.step(env.unwrapped.data) ...
     fitness = leg.value()
 
-Only elementwise IEEE arithmetic, `math.exp` and (for the gym reward's control cost, as
-gymnasium computes it) a row-wise `np.sum` of six numbers are used: numpy's SIMD
-transcendental functions may round differently depending on the array's length, and a
-reward must not depend on how many simulations were computed with it.
+The arithmetic of one simulation's step is a numba function (`leg_step`, `gym_step`) that
+the classes loop over the simulations and that the batched rollout calls from its own fused
+kernel (`kernel_args` are its state and constants). Only IEEE arithmetic and the C library's
+exp are used, one simulation at a time, so a reward never depends on how many simulations
+were computed with it.
 """
 from __future__ import annotations
 
 import math
 
 import mujoco
+import numba
 import numpy as np
 
 
@@ -49,27 +51,26 @@ class IndependentLeg:
                  n: int = 1):
         jid = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         gid = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
-        self._hip = jid("thigh_joint")
-        self._knees = [jid("leg_joint"), jid("leg_left_joint")]
+        hip, knees = jid("thigh_joint"), [jid("leg_joint"), jid("leg_left_joint")]
         self._feet = [gid("foot_geom"), gid("foot_left_geom")]  # right, left
         floor = gid("floor")
-        if min([self._hip, floor] + self._knees + self._feet) < 0:
+        if min([hip, floor] + knees + self._feet) < 0:
             raise ValueError("not a Walker2d model: missing thigh/leg joints, foot geoms or "
                              "floor")
         if (model.geom_type[floor] != mujoco.mjtGeom.mjGEOM_PLANE or
                 model.geom_pos[floor].any() or model.geom_margin[self._feet + [floor]].any()):
             raise ValueError("the foot contact test assumes a level floor plane at z = 0 "
                              "and zero margins")
-        self._radius = model.geom_size[self._feet, 0].copy()
-        self._half = model.geom_size[self._feet, 1].copy()
-        # columns of the per-simulation rows of xanchor [njnt * 3], geom_xpos [ngeom * 3]
-        # and geom_xmat [ngeom * 9]: one gather each per step
-        self._heights = [3 * j + 2 for j in [self._hip] + self._knees]   # hip, knees z
-        self._foot_xz = [3 * g + c for g in self._feet for c in (0, 2)]   # rx, rz, lx, lz
-        self._foot_axis = [9 * g + 8 for g in self._feet]                # capsule axis z
+        self._geometry = np.array([hip, *knees, *self._feet], np.int64)
+        radius, half = model.geom_size[self._feet, 0], model.geom_size[self._feet, 1]
+        self._constants = np.array([*radius, *half, th_r, th_l, 2.0 * lope_sigma * lope_sigma])
         self.th_r, self.th_l = th_r, th_l
-        self._two_var = 2.0 * lope_sigma * lope_sigma
         self.left, self.right, self._x = np.zeros(n), np.zeros(n), np.zeros(n)
+
+    @property
+    def kernel_args(self) -> tuple:
+        """What `leg_step` takes after the simulation index and the state arrays."""
+        return self._geometry, self._constants, self._x, self.left, self.right
 
     # ------------------------------------------------------------------ many simulations
     def reset_many(self, ids, qpos: np.ndarray) -> None:
@@ -81,41 +82,17 @@ class IndependentLeg:
     def step_many(self, qpos: np.ndarray, xanchor: np.ndarray, geom_xpos: np.ndarray,
                   geom_xmat: np.ndarray) -> None:
         """Credit one control step to every simulation (arrays [n, ...] as MjData's)."""
-        delta = qpos[:, 0] - self._x
-        self._x[:] = qpos[:, 0]
-        forward = np.flatnonzero(delta > 0.0)
-        if not len(forward):      # no torso advanced: nothing to credit (falls, mostly)
-            return
-        n = len(qpos)
-        heights = xanchor.reshape(n, -1)[forward[:, None], self._heights]   # [m, 3]
-        feet = geom_xpos.reshape(n, -1)[forward[:, None], self._foot_xz]    # [m, 4]
-        axis = geom_xmat.reshape(n, -1)[forward[:, None], self._foot_axis]  # [m, 2]
-        hip = heights[:, :1]
-        low = (heights[:, 1:] < hip).all(1) & (feet[:, 1::2] < hip).all(1)
-        ok = low & self._on_floor(feet[:, 1::2], axis).any(1)
-        idx = forward[ok]
-        if not len(idx):
-            return
-        right_x, left_x = feet[ok, 0], feet[ok, 2]
-        lope = np.abs(left_x - right_x)
-        err = lope - self.th_l
-        expo = -(err * err) / self._two_var
-        weight = np.fromiter(map(math.exp, expo.tolist()), np.float64, len(expo))
-        r = lope * weight * np.minimum(delta[idx], self.th_r)
-        front = left_x > right_x
-        self.left[idx[front]] += r[front]
-        self.right[idx[~front]] += r[~front]
-
-    def _on_floor(self, foot_z: np.ndarray, axis_z: np.ndarray) -> np.ndarray:
-        """MuJoCo's plane-capsule test (mjc_PlaneCapsule, zero margins, the floor at z = 0):
-        a contact when an end sphere's centre, z +- axis_z * half-length, is at most a
-        radius high; the lower one is z - |axis_z * half-length|, exactly."""
-        return ~(foot_z - np.abs(axis_z * self._half) > self._radius)
+        _leg_steps(qpos, xanchor, geom_xpos, geom_xmat, self.kernel_args)
 
     def feet_on_floor(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray) -> np.ndarray:
         """[n, 2] (right, left): would MuJoCo make a contact between the foot and the
         floor?"""
-        return self._on_floor(geom_xpos[:, self._feet, 2], geom_xmat[:, self._feet, 8])
+        out = np.zeros((len(geom_xpos), 2), bool)
+        for k in range(len(geom_xpos)):
+            for side in range(2):
+                out[k, side] = _on_floor(geom_xpos, geom_xmat, self._geometry,
+                                         self._constants, k, side)
+        return out
 
     def values(self) -> np.ndarray:
         """R = L_l + L_r - |L_l - L_r| of every simulation."""
@@ -133,6 +110,48 @@ class IndependentLeg:
         return float(self.values()[0])
 
 
+@numba.njit(cache=True)
+def _on_floor(geom_xpos, geom_xmat, geometry, constants, k, side):
+    """MuJoCo's plane-capsule test (mjc_PlaneCapsule, zero margins, the floor at z = 0) for
+    foot `side` (0 right, 1 left): a contact when an end sphere's centre, z +- axis_z *
+    half-length, is at most a radius high; the lower one is z - |axis_z * half-length|."""
+    g = geometry[3 + side]
+    low = geom_xpos[k, g, 2] - abs(geom_xmat[k, g, 8] * constants[2 + side])
+    return not low > constants[side]
+
+
+@numba.njit(cache=True)
+def leg_step(k, qpos, xanchor, geom_xpos, geom_xmat, geometry, constants, x, left, right):
+    """One control step of simulation k (IndependentLeg's rule)."""
+    delta = qpos[k, 0] - x[k]
+    x[k] = qpos[k, 0]
+    if not delta > 0.0:
+        return
+    hip = xanchor[k, geometry[0], 2]
+    right_foot, left_foot = geometry[3], geometry[4]
+    if not (xanchor[k, geometry[1], 2] < hip and xanchor[k, geometry[2], 2] < hip and
+            geom_xpos[k, right_foot, 2] < hip and geom_xpos[k, left_foot, 2] < hip):
+        return
+    if not (_on_floor(geom_xpos, geom_xmat, geometry, constants, k, 0) or
+            _on_floor(geom_xpos, geom_xmat, geometry, constants, k, 1)):
+        return
+    right_x, left_x = geom_xpos[k, right_foot, 0], geom_xpos[k, left_foot, 0]
+    th_r, th_l, two_var = constants[4], constants[5], constants[6]
+    lope = abs(left_x - right_x)
+    err = lope - th_l
+    r = lope * math.exp(-(err * err) / two_var) * (delta if delta < th_r else th_r)
+    if left_x > right_x:
+        left[k] += r
+    else:
+        right[k] += r
+
+
+@numba.njit(cache=True)
+def _leg_steps(qpos, xanchor, geom_xpos, geom_xmat, leg):
+    for k in range(qpos.shape[0]):
+        leg_step(k, qpos, xanchor, geom_xpos, geom_xmat, *leg)
+
+
 class GymReward:
     """Walker2d-v5's reward and health check for many simulations, in gymnasium's order of
     operations (gymnasium/envs/mujoco/walker2d_v5.py, default weights), so that a batched
@@ -141,26 +160,46 @@ class GymReward:
         (forward_weight * ((x_after - x_before) / dt) + healthy * healthy_reward)
             - ctrl_cost_weight * sum(action ** 2)
 
-    with the sum of squares taken by `np.sum` row by row, as gymnasium takes it of one
-    action (tested equal on many rows: for so few elements numpy adds them in order).
+    with the sum of squares added in order, as numpy's `np.sum` adds six numbers (tested
+    equal on many rows).
     """
-
-    FORWARD_WEIGHT, CTRL_COST_WEIGHT, HEALTHY_REWARD = 1.0, 1e-3, 1.0
 
     def __init__(self, dt: float, healthy_z: tuple[float, float],
                  healthy_angle: tuple[float, float]):
         self.dt = dt
-        self._low = np.array([healthy_z[0], healthy_angle[0]])
-        self._high = np.array([healthy_z[1], healthy_angle[1]])
+        self._bounds = np.array([healthy_z[0], healthy_z[1], healthy_angle[0],
+                                 healthy_angle[1]], np.float64)
+
+    @property
+    def kernel_args(self) -> tuple:
+        """(dt for `gym_step`, bounds for `is_healthy`)."""
+        return self.dt, self._bounds
 
     def healthy(self, qpos: np.ndarray) -> np.ndarray:
         """min_z < z < max_z and min_angle < angle < max_angle, (z, angle) = qpos[1:3]."""
-        z_angle = qpos[:, 1:3]
-        return ((self._low < z_angle) & (z_angle < self._high)).all(1)
+        return np.array([is_healthy(k, qpos, self._bounds) for k in range(len(qpos))], bool)
 
     def __call__(self, x_before: np.ndarray, qpos: np.ndarray, action: np.ndarray,
                  healthy: np.ndarray) -> np.ndarray:
-        forward = self.FORWARD_WEIGHT * ((qpos[:, 0] - x_before) / self.dt)
-        rewards = forward + healthy * self.HEALTHY_REWARD
-        # gymnasium: np.sum(np.square(action)) of one action; the same reduction per row
-        return rewards - self.CTRL_COST_WEIGHT * np.square(action).sum(1)
+        return np.array([gym_step(k, x_before, qpos, action, bool(healthy[k]), self.dt)
+                         for k in range(len(qpos))])
+
+
+@numba.njit(cache=True)
+def is_healthy(k, qpos, bounds):
+    z, angle = qpos[k, 1], qpos[k, 2]
+    return bounds[0] < z < bounds[1] and bounds[2] < angle < bounds[3]
+
+
+FORWARD_WEIGHT, CTRL_COST_WEIGHT, HEALTHY_REWARD = 1.0, 1e-3, 1.0
+
+
+@numba.njit(cache=True)
+def gym_step(k, x_before, qpos, action, healthy, dt):
+    """Walker2d-v5's reward of simulation k's step."""
+    forward = FORWARD_WEIGHT * ((qpos[k, 0] - x_before[k]) / dt)
+    rewards = forward + (HEALTHY_REWARD if healthy else 0.0)
+    squares = 0.0
+    for a in action[k]:
+        squares += a * a
+    return rewards - CTRL_COST_WEIGHT * squares
