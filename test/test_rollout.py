@@ -168,6 +168,21 @@ def test_a_broken_genome_fails_alone():
             assert g.error == "" and math.isfinite(g.fitness)
 
 
+def test_a_failure_after_the_last_job_started_is_reported_once():
+    """One lane, three slots: the overflowing genome fails at step 0 when no job is left
+    to refill its slot; the last job ends on a fall while the first walks on. The failure
+    must be reported for its own job only, never again for an idle slot."""
+    rng = np.random.default_rng(8)
+    cubes = next(g for g, m in broken_genomes(rng) if "overflow" in m)
+    jobs = jobs_of([WALKERS[0], cubes, initial_genome(rng, 5)])
+    episode = EpisodeConfig(max_steps=300)
+    want = reference(jobs, episode)
+    assert want[1].error and want[0].metrics["steps"] == 300 > want[2].metrics["steps"]
+    got = evaluate_batch(jobs, episode, slots=3, threads=1)
+    for g, w in zip(got, want):
+        assert_same(g, w)
+
+
 def test_episode_config_errors():
     with pytest.raises(ConfigError, match="reward = 'speed': unknown"):
         EpisodeConfig.from_mapping({"reward": "speed"})
