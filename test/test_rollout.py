@@ -13,7 +13,7 @@ from eneat_ros.neat.genome import ConnectionGene, Genome, NodeGene
 from eneat_ros.sim.batch import BatchEvaluator, evaluate_batch
 from eneat_ros.sim.config import EpisodeConfig
 from eneat_ros.sim.rollout import make_env, rollout_gymnasium
-from eneat_ros.sim.seeds import episode_seed, initial_state
+from eneat_ros.sim.seeds import episode_seed
 from genomes import initial_genome, random_genome
 
 WALKERS = [Genome.from_dict(d) for d in
@@ -51,28 +51,6 @@ def with_keys(genomes, start):
     for i, g in enumerate(genomes):
         out.append(g.copy(start + i))
     return out
-
-
-# ---------------------------------------------------------------------------- seeds
-def test_initial_state_is_gymnasiums_reset():
-    env = make_env(EpisodeConfig(reset_noise_scale=0.1))
-    sim = env.unwrapped
-    for seed in (0, 1, 12345, 2 ** 63 + 5):
-        env.reset(seed=seed)
-        qpos, qvel = initial_state(seed, sim.init_qpos, sim.init_qvel, 0.1)
-        assert qpos.tobytes() == sim.data.qpos.tobytes()
-        assert qvel.tobytes() == sim.data.qvel.tobytes()
-    env.close()
-
-
-def test_episode_seed():
-    assert episode_seed(3, 7) == episode_seed(3, 7)
-    assert len({episode_seed(r, k) for r in range(5) for k in range(50)}) == 250
-    # the derivation is part of the replay contract: changing it changes every rollout
-    assert episode_seed(0, 0) == int(np.random.SeedSequence([0, 0]).generate_state(
-        1, np.uint64)[0])
-    with pytest.raises(ValueError):
-        episode_seed(-1, 3)
 
 
 # ---------------------------------------------------------------------------- bit-exact

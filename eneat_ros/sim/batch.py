@@ -36,9 +36,9 @@ from ..neat.evaluation import Evaluation
 from ..neat.genome import Genome, GenomeError
 from ..neat.network import BatchedNetworks, CompiledNetwork, compile_genome, evaluate_slot
 from .config import EpisodeConfig
-from .rewards import GymReward, IndependentLeg, gym_step, is_healthy, leg_step
+from .rewards import GymReward, IndependentLeg, gym_step, is_healthy, leg_reset, leg_step
 from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
-from .seeds import initial_state
+from .seeds import check_seed, reset_noise
 
 Job = tuple[Genome, int]   # a genome and its episode seed
 
@@ -95,17 +95,13 @@ class _Lane:
             ids = np.array([s[0] for s in starts])
             for field, fresh in self._fresh:
                 field[ids] = fresh
-            noise = self.episode.reset_noise_scale
-            for slot, job, net, seed in starts:
+            for slot, job, net, _ in starts:
                 self.nets.set(slot, net)
                 self.key[slot] = net.key
-                self.qpos[slot], self.qvel[slot] = initial_state(seed, self.init_qpos,
-                                                                 self.init_qvel, noise)
                 self.job[slot] = job
-            self.leg.reset_many(ids, self.qpos)
-            self.x_start[ids] = self.qpos[ids, 0]
-            self.steps[ids] = 0
-            self.gym_return[ids] = 0.0
+            _begin(ids, np.array([s[3] for s in starts], np.uint64), self.init_qpos,
+                   self.init_qvel, self.episode.reset_noise_scale, self.qpos, self.qvel,
+                   self.leg.kernel_args, self.x_start, self.steps, self.gym_return)
         busy = self.job >= 0
         self.ids = None if busy.all() else np.flatnonzero(busy)
 
@@ -151,6 +147,26 @@ class _Lane:
             results.append((slot, int(self.job[slot]), result))
             self.job[slot] = -1
         return results
+
+
+@numba.njit(cache=True, nogil=True)
+def _begin(ids, seeds, init_qpos, init_qvel, noise_scale, qpos, qvel, leg, x_start, steps,
+           gym_return):
+    """Slots `ids` at the start of an episode: the state gymnasium's reset(seed) gives
+    (seeds.initial_state), the rewards and counters at zero."""
+    nq, nv = init_qpos.size, init_qvel.size
+    noise = np.empty(nq + nv)
+    for i in range(ids.size):
+        k = ids[i]
+        reset_noise(seeds[i], -noise_scale, noise_scale, noise)
+        for j in range(nq):
+            qpos[k, j] = init_qpos[j] + noise[j]
+        for j in range(nv):
+            qvel[k, j] = init_qvel[j] + noise[nq + j]
+        leg_reset(k, qpos, *leg)
+        x_start[k] = qpos[k, 0]
+        steps[k] = 0
+        gym_return[k] = 0.0
 
 
 @numba.njit(cache=True, nogil=True)
@@ -309,11 +325,10 @@ class _Queue:
             failures = []
             for i in chunk:
                 genome, seed = self.jobs[i]
-                try:
-                    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-                        raise GenomeError(f"episode seed {seed!r} is not an int >= 0")
-                    self.ready.append((i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS), seed))
-                except GenomeError as exc:
+                try:   # GenomeError is a ValueError
+                    self.ready.append((i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS),
+                                       check_seed(seed)))
+                except ValueError as exc:
                     failures.append((i, failed(genome.key, str(exc))))
             self.record(failures)
         return self.ready.popleft() if self.ready else None

@@ -75,9 +75,8 @@ class IndependentLeg:
     # ------------------------------------------------------------------ many simulations
     def reset_many(self, ids, qpos: np.ndarray) -> None:
         """Start the episodes of simulations `ids`; qpos is [n, nq], all simulations."""
-        self.left[ids] = 0.0
-        self.right[ids] = 0.0
-        self._x[ids] = qpos[ids, 0]
+        for k in np.asarray(ids, np.intp).reshape(-1):
+            leg_reset(k, qpos, *self.kernel_args)
 
     def step_many(self, qpos: np.ndarray, xanchor: np.ndarray, geom_xpos: np.ndarray,
                   geom_xmat: np.ndarray) -> None:
@@ -118,6 +117,14 @@ def _on_floor(geom_xpos, geom_xmat, geometry, constants, k, side):
     g = geometry[3 + side]
     low = geom_xpos[k, g, 2] - abs(geom_xmat[k, g, 8] * constants[2 + side])
     return not low > constants[side]
+
+
+@numba.njit(cache=True)
+def leg_reset(k, qpos, geometry, constants, x, left, right):
+    """Simulation k starts an episode: nothing credited, the torso at qpos[k, 0]."""
+    x[k] = qpos[k, 0]
+    left[k] = 0.0
+    right[k] = 0.0
 
 
 @numba.njit(cache=True)
