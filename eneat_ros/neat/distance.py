@@ -25,17 +25,19 @@ from .genome import Genome
 # once and reused (each column compares only with itself).
 _CODES = {name: i for i, name in enumerate(sorted(ACTIVATIONS) + sorted(AGGREGATIONS))}
 
-GeneArrays = tuple  # (innovations, [weight, enabled], node ids, [bias, response, act, agg])
+GeneArrays = tuple  # (innovations, [weights, enabled], node ids, [biases, responses, acts, aggs])
 
 
 def gene_arrays(genome: Genome) -> GeneArrays:
-    conns = list(genome.connections.values())
-    nodes = list(genome.nodes.values())
-    return (np.fromiter((c.innovation for c in conns), np.int64, len(conns)),
-            np.array([(c.weight, c.enabled) for c in conns], float).reshape(-1, 2),
-            np.fromiter((n.id for n in nodes), np.int64, len(nodes)),
-            np.array([(n.bias, n.response, _CODES[n.activation], _CODES[n.aggregation])
-                      for n in nodes], float).reshape(-1, 4))
+    """A genome's genes as arrays, one row per attribute (the layout `_dense` scatters)."""
+    conns = genome.connections.values()
+    nodes = genome.nodes.values()
+    return (np.array(list(genome.connections), np.int64),
+            np.array([[c.weight for c in conns], [c.enabled for c in conns]], float),
+            np.array(list(genome.nodes), np.int64),
+            np.array([[n.bias for n in nodes], [n.response for n in nodes],
+                      [_CODES[n.activation] for n in nodes],
+                      [_CODES[n.aggregation] for n in nodes]], float))
 
 
 class DistanceTable:
@@ -65,11 +67,13 @@ class DistanceTable:
         # Only the columns of row r's own genes can match; disjoint genes follow from counts.
         mine = np.flatnonzero(has[r])
         both = has[:, mine]
-        disjoint = count + count[r] - 2 * both.sum(axis=1)
-        diff = np.abs(val[:, mine] - val[r, mine])
+        disjoint = count + count[r] - 2 * np.count_nonzero(both, axis=1)
         # Numeric attributes count their difference, categorical ones count 1 if they differ.
-        per_gene = diff[..., :numeric].sum(axis=-1) + (diff[..., numeric:] != 0).sum(axis=-1)
-        attr = np.where(both, per_gene, 0.0).sum(axis=1)
+        per_gene = np.abs(val[0][:, mine] - val[0][r, mine])
+        for attribute in val[1:numeric]:
+            per_gene += np.abs(attribute[:, mine] - attribute[r, mine])
+        per_gene += sum(attribute[:, mine] != attribute[r, mine] for attribute in val[numeric:])
+        attr = np.multiply(per_gene, both, out=per_gene).sum(axis=1)    # matching genes only
         largest = np.maximum(count, count[r])
         with np.errstate(invalid="ignore", divide="ignore"):
             out = (cw * attr + cd * disjoint) / largest
@@ -85,14 +89,13 @@ class DistanceTable:
 
 
 def _dense(ids: list[np.ndarray], values: list[np.ndarray]):
-    """(present[genome, gene], values[genome, gene, width]) from per-genome gene arrays."""
+    """(present[genome, gene], values[attribute, genome, gene]) from per-genome gene arrays."""
     rows = np.repeat(np.arange(len(ids)), [len(i) for i in ids])
     columns, cols = np.unique(np.concatenate(ids), return_inverse=True)
-    width = values[0].shape[1]
     has = np.zeros((len(ids), len(columns)), bool)
-    val = np.zeros((len(ids), len(columns), width))
+    val = np.zeros((len(values[0]), len(ids), len(columns)))
     has[rows, cols] = True
-    val[rows, cols] = np.concatenate(values)
+    val[:, rows, cols] = np.concatenate(values, axis=1)
     return has, val
 
 
