@@ -7,6 +7,8 @@ state, never on dict order or timing.
 """
 from __future__ import annotations
 
+from itertools import compress
+
 import numpy as np
 
 from .config import NeatConfig
@@ -120,18 +122,23 @@ def _mutate_floats(values: np.ndarray, rng: np.random.Generator, config: NeatCon
     add N(0, mutate_power), else with probability replace_rate draw a fresh value."""
     n = len(values)
     roll = rng.random(n)
-    noise = rng.normal(0.0, 1.0, n) * getattr(config, f"{attr}_mutate_power")
-    fresh = rng.normal(getattr(config, f"{attr}_init_mean"), getattr(config, f"{attr}_init_stdev"), n)
+    # One call, the same numbers as drawing N(0, 1) then N(init_mean, init_stdev).
+    normal = rng.standard_normal(2 * n)
+    noise = normal[:n] * getattr(config, f"{attr}_mutate_power")
+    fresh = (getattr(config, f"{attr}_init_mean") +
+             getattr(config, f"{attr}_init_stdev") * normal[n:])
     rate = getattr(config, f"{attr}_mutate_rate")
     replace = getattr(config, f"{attr}_replace_rate")
     out = np.where(roll < rate, values + noise, np.where(roll < rate + replace, fresh, values))
-    return np.clip(out, getattr(config, f"{attr}_min_value"), getattr(config, f"{attr}_max_value"))
+    return out.clip(getattr(config, f"{attr}_min_value"), getattr(config, f"{attr}_max_value"))
 
 
 def _mutate_choices(current: list[str], rng: np.random.Generator, rate: float,
                     options: tuple[str, ...]) -> list[str]:
-    roll = rng.random(len(current))
-    picks = rng.integers(len(options), size=len(current))
+    roll = rng.random(len(current)).tolist()
+    # A single option needs no draw (and numpy's integers(1) consumes none).
+    picks = (rng.integers(len(options), size=len(current)).tolist() if len(options) > 1
+             else [0] * len(current))
     return [options[p] if r < rate else c for c, r, p in zip(current, roll, picks)]
 
 
@@ -140,10 +147,10 @@ def mutate_attributes(genome: Genome, rng: np.random.Generator, config: NeatConf
     if conns:
         weights = _mutate_floats(np.array([c.weight for c in conns]), rng, config, "weight")
         toggles = rng.random(len(conns)) < config.enabled_mutate_rate
-        for c, w, t in zip(conns, weights.tolist(), toggles.tolist()):
+        for c, w in zip(conns, weights.tolist()):
             c.weight = w
-            if t:
-                c.enabled = not c.enabled
+        for c in compress(conns, toggles.tolist()):
+            c.enabled = not c.enabled
     nodes = [genome.nodes[k] for k in sorted(genome.nodes)]
     biases = _mutate_floats(np.array([n.bias for n in nodes]), rng, config, "bias")
     responses = _mutate_floats(np.array([n.response for n in nodes]), rng, config, "response")
