@@ -27,9 +27,13 @@ from .mutation import mutate
 from .species import SpeciesSet
 
 
+def _rank_key(genome: Genome) -> tuple[float, int]:
+    return -genome.fitness, genome.key
+
+
 def rank(genomes: list[Genome]) -> list[Genome]:
     """Best first; ties broken by the lower key, so selection never depends on order."""
-    return sorted(genomes, key=lambda g: (-g.fitness, g.key))
+    return sorted(genomes, key=_rank_key)
 
 
 def compute_spawn(adjusted_fitness: list[float], previous_sizes: list[int], total: int,
@@ -133,7 +137,7 @@ def canonical_reproduce(population: dict[int, Genome], species_set: SpeciesSet,
 def tournament(members: list[Genome], size: int, rng: np.random.Generator) -> Genome:
     """`size` distinct members drawn at random; the fittest of them wins."""
     entrants = rng.choice(len(members), size=min(size, len(members)), replace=False)
-    return rank([members[i] for i in sorted(entrants.tolist())])[0]
+    return min((members[i] for i in entrants.tolist()), key=_rank_key)
 
 
 def tournament_size(species_size: int, config: NeatConfig) -> int:
