@@ -1,9 +1,11 @@
 """Creating and mutating genomes, following neat-python's DefaultGenome semantics.
 
 Structural mutations (add/delete node, add/delete connection) each fire with their own
-probability, in that order, then every gene's attributes are mutated. Random numbers are drawn
-per genome as vectors in a fixed order, so a genome's mutation depends only on the generator's
-state, never on dict order or timing.
+probability, in that order, then every gene's attributes are mutated. Reproduction mutates the
+attributes of a whole brood at once (each gene's draws are independent, so this is the same
+distribution as child by child, at a cost per gene rather than per genome). Random numbers are
+drawn as vectors in a fixed order (genomes in brood order, genes in key order), so mutation
+depends only on the generator's state, never on dict order or timing.
 """
 from __future__ import annotations
 
@@ -53,6 +55,12 @@ def initial_genome(key: int, rng: np.random.Generator, config: NeatConfig,
 def mutate(genome: Genome, rng: np.random.Generator, config: NeatConfig,
            tracker: InnovationTracker) -> None:
     """Mutate in place: structure first, then attributes (neat-python's order)."""
+    mutate_structure(genome, rng, config, tracker)
+    mutate_attributes([genome], rng, config)
+
+
+def mutate_structure(genome: Genome, rng: np.random.Generator, config: NeatConfig,
+                     tracker: InnovationTracker) -> None:
     if rng.random() < config.node_add_prob:
         mutate_add_node(genome, rng, config, tracker)
     if rng.random() < config.node_delete_prob:
@@ -61,7 +69,6 @@ def mutate(genome: Genome, rng: np.random.Generator, config: NeatConfig,
         mutate_add_connection(genome, rng, config, tracker)
     if rng.random() < config.conn_delete_prob:
         mutate_delete_connection(genome, rng)
-    mutate_attributes(genome, rng, config)
 
 
 def mutate_add_node(genome: Genome, rng: np.random.Generator, config: NeatConfig,
@@ -142,8 +149,11 @@ def _mutate_choices(current: list[str], rng: np.random.Generator, rate: float,
     return [options[p] if r < rate else c for c, r, p in zip(current, roll, picks)]
 
 
-def mutate_attributes(genome: Genome, rng: np.random.Generator, config: NeatConfig) -> None:
-    conns = genome.sorted_connections()
+def mutate_attributes(genomes: list[Genome], rng: np.random.Generator,
+                      config: NeatConfig) -> None:
+    """Mutate every gene's attributes, vectorised over all genes of `genomes` (a whole brood at
+    once, so the cost is per gene, not per genome): genomes in list order, genes in key order."""
+    conns = [c for genome in genomes for c in genome.sorted_connections()]
     if conns:
         weights = _mutate_floats(np.array([c.weight for c in conns]), rng, config, "weight")
         toggles = rng.random(len(conns)) < config.enabled_mutate_rate
@@ -151,7 +161,7 @@ def mutate_attributes(genome: Genome, rng: np.random.Generator, config: NeatConf
             c.weight = w
         for c in compress(conns, toggles.tolist()):
             c.enabled = not c.enabled
-    nodes = [genome.nodes[k] for k in sorted(genome.nodes)]
+    nodes = [genome.nodes[k] for genome in genomes for k in sorted(genome.nodes)]
     biases = _mutate_floats(np.array([n.bias for n in nodes]), rng, config, "bias")
     responses = _mutate_floats(np.array([n.response for n in nodes]), rng, config, "response")
     acts = _mutate_choices([n.activation for n in nodes], rng, config.activation_mutate_rate,

@@ -23,7 +23,7 @@ from .config import NeatConfig
 from .crossover import crossover
 from .genome import Genome
 from .innovation import InnovationTracker
-from .mutation import mutate
+from .mutation import mutate_attributes, mutate_structure
 from .species import SpeciesSet
 
 
@@ -104,8 +104,9 @@ def species_spawn(species_set: SpeciesSet, population: dict[int, Genome], total:
 
 def _child(parent_a: Genome, parent_b: Genome, key: int, rng: np.random.Generator,
            config: NeatConfig, tracker: InnovationTracker) -> Genome:
+    """A child with its structural mutations; its attributes are mutated with its brood's."""
     child = crossover(parent_a, parent_b, key, rng)
-    mutate(child, rng, config, tracker)
+    mutate_structure(child, rng, config, tracker)
     return child
 
 
@@ -116,6 +117,7 @@ def canonical_reproduce(population: dict[int, Genome], species_set: SpeciesSet,
     min_size = max(config.min_species_size, config.elitism)
     spawn = species_spawn(species_set, population, config.population_size, min_size)
     new_population: dict[int, Genome] = {}
+    children: list[Genome] = []
     for sid, count in spawn.items():
         members = rank([population[m] for m in species_set.species[sid].members])
         count = max(count, config.elitism)
@@ -129,8 +131,9 @@ def canonical_reproduce(population: dict[int, Genome], species_set: SpeciesSet,
         for _ in range(count):
             a = parents[int(rng.integers(len(parents)))]
             b = parents[int(rng.integers(len(parents)))]
-            child = _child(a, b, new_key(), rng, config, tracker)
-            new_population[child.key] = child
+            children.append(_child(a, b, new_key(), rng, config, tracker))
+            new_population[children[-1].key] = children[-1]
+    mutate_attributes(children, rng, config)
     return new_population
 
 
@@ -161,6 +164,7 @@ def eneat_breed(population: dict[int, Genome], species_set: SpeciesSet, config: 
             b = tournament(members, size, rng)
             child = _child(a, b, new_key(), rng, config, tracker)
             offspring[child.key] = child
+    mutate_attributes(list(offspring.values()), rng, config)
     return offspring
 
 
