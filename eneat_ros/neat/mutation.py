@@ -1,11 +1,15 @@
 """Creating and mutating genomes, following neat-python's DefaultGenome semantics.
 
 Structural mutations (add/delete node, add/delete connection) each fire with their own
-probability, in that order, then every gene's attributes are mutated. Random numbers are drawn
-per genome as vectors in a fixed order, so a genome's mutation depends only on the generator's
-state, never on dict order or timing.
+probability, in that order, then every gene's attributes are mutated. Reproduction mutates the
+attributes of a whole brood at once (each gene's draws are independent, so this is the same
+distribution as child by child, at a cost per gene rather than per genome). Random numbers are
+drawn as vectors in a fixed order (genomes in brood order, genes in key order), so mutation
+depends only on the generator's state, never on dict order or timing.
 """
 from __future__ import annotations
+
+from itertools import compress
 
 import numpy as np
 
@@ -51,6 +55,12 @@ def initial_genome(key: int, rng: np.random.Generator, config: NeatConfig,
 def mutate(genome: Genome, rng: np.random.Generator, config: NeatConfig,
            tracker: InnovationTracker) -> None:
     """Mutate in place: structure first, then attributes (neat-python's order)."""
+    mutate_structure(genome, rng, config, tracker)
+    mutate_attributes([genome], rng, config)
+
+
+def mutate_structure(genome: Genome, rng: np.random.Generator, config: NeatConfig,
+                     tracker: InnovationTracker) -> None:
     if rng.random() < config.node_add_prob:
         mutate_add_node(genome, rng, config, tracker)
     if rng.random() < config.node_delete_prob:
@@ -59,7 +69,6 @@ def mutate(genome: Genome, rng: np.random.Generator, config: NeatConfig,
         mutate_add_connection(genome, rng, config, tracker)
     if rng.random() < config.conn_delete_prob:
         mutate_delete_connection(genome, rng)
-    mutate_attributes(genome, rng, config)
 
 
 def mutate_add_node(genome: Genome, rng: np.random.Generator, config: NeatConfig,
@@ -120,31 +129,39 @@ def _mutate_floats(values: np.ndarray, rng: np.random.Generator, config: NeatCon
     add N(0, mutate_power), else with probability replace_rate draw a fresh value."""
     n = len(values)
     roll = rng.random(n)
-    noise = rng.normal(0.0, 1.0, n) * getattr(config, f"{attr}_mutate_power")
-    fresh = rng.normal(getattr(config, f"{attr}_init_mean"), getattr(config, f"{attr}_init_stdev"), n)
+    # One call, the same numbers as drawing N(0, 1) then N(init_mean, init_stdev).
+    normal = rng.standard_normal(2 * n)
+    noise = normal[:n] * getattr(config, f"{attr}_mutate_power")
+    fresh = (getattr(config, f"{attr}_init_mean") +
+             getattr(config, f"{attr}_init_stdev") * normal[n:])
     rate = getattr(config, f"{attr}_mutate_rate")
     replace = getattr(config, f"{attr}_replace_rate")
     out = np.where(roll < rate, values + noise, np.where(roll < rate + replace, fresh, values))
-    return np.clip(out, getattr(config, f"{attr}_min_value"), getattr(config, f"{attr}_max_value"))
+    return out.clip(getattr(config, f"{attr}_min_value"), getattr(config, f"{attr}_max_value"))
 
 
 def _mutate_choices(current: list[str], rng: np.random.Generator, rate: float,
                     options: tuple[str, ...]) -> list[str]:
-    roll = rng.random(len(current))
-    picks = rng.integers(len(options), size=len(current))
+    roll = rng.random(len(current)).tolist()
+    # A single option needs no draw (and numpy's integers(1) consumes none).
+    picks = (rng.integers(len(options), size=len(current)).tolist() if len(options) > 1
+             else [0] * len(current))
     return [options[p] if r < rate else c for c, r, p in zip(current, roll, picks)]
 
 
-def mutate_attributes(genome: Genome, rng: np.random.Generator, config: NeatConfig) -> None:
-    conns = genome.sorted_connections()
+def mutate_attributes(genomes: list[Genome], rng: np.random.Generator,
+                      config: NeatConfig) -> None:
+    """Mutate every gene's attributes, vectorised over all genes of `genomes` (a whole brood at
+    once, so the cost is per gene, not per genome): genomes in list order, genes in key order."""
+    conns = [c for genome in genomes for c in genome.sorted_connections()]
     if conns:
         weights = _mutate_floats(np.array([c.weight for c in conns]), rng, config, "weight")
         toggles = rng.random(len(conns)) < config.enabled_mutate_rate
-        for c, w, t in zip(conns, weights.tolist(), toggles.tolist()):
+        for c, w in zip(conns, weights.tolist()):
             c.weight = w
-            if t:
-                c.enabled = not c.enabled
-    nodes = [genome.nodes[k] for k in sorted(genome.nodes)]
+        for c in compress(conns, toggles.tolist()):
+            c.enabled = not c.enabled
+    nodes = [genome.nodes[k] for genome in genomes for k in sorted(genome.nodes)]
     biases = _mutate_floats(np.array([n.bias for n in nodes]), rng, config, "bias")
     responses = _mutate_floats(np.array([n.response for n in nodes]), rng, config, "response")
     acts = _mutate_choices([n.activation for n in nodes], rng, config.activation_mutate_rate,
