@@ -50,18 +50,14 @@ def measure(activation: str, steps: int = 50, repeats: int = 5) -> list[tuple[st
     us = lambda seconds, count: f"{seconds / count * 1e6:.1f}"
 
     t_compile = best_of(repeats, lambda: [compile_genome(g, 17, 6) for g in genomes])
-    rows.append(("compile_genome (validate, prune, order)", us(t_compile, n)))
+    rows.append(("compile_genome (validate, prune, order, pack)", us(t_compile, n)))
     nets = [compile_genome(g) for g in genomes]
     batch = BatchedNetworks(256, 17, 6)
     for k, net in enumerate(nets):  # the rows grow to fit, as in a rollout's first loads
         batch.set(k % 256, net)
-    fresh = [[compile_genome(g) for g in genomes] for _ in range(repeats)]
-    t_first = best_of(repeats, lambda: [batch.set(k % 256, net)
-                                        for k, net in enumerate(fresh.pop())])
-    rows.append(("BatchedNetworks.set, first load (packs the network)", us(t_first, n)))
     t_set = best_of(repeats, lambda: [batch.set(k % 256, nets[k]) for k in range(n)])
-    rows.append(("BatchedNetworks.set, network loaded before", us(t_set, n)))
-    rows.append(("refill: compile + first set", us(t_compile + t_first, n)))
+    rows.append(("BatchedNetworks.set (load a network into a slot)", us(t_set, n)))
+    rows.append(("refill: compile + set", us(t_compile + t_set, n)))
     t = best_of(repeats, lambda: [FeedForwardNetwork.create(g) for g in genomes])
     rows.append(("FeedForwardNetwork.create (ours, reference)", us(t, n)))
     t = best_of(repeats, lambda: [neat.nn.FeedForwardNetwork.create(g, cfg)
@@ -97,7 +93,7 @@ def main() -> None:
     args = parser.parse_args()
     results = {act: dict(measure(act)) for act in ("clamped", "sigmoid")}
     names = list(results["clamped"])
-    units = ["us/genome"] * 6 + ["us/network/step"] * (len(names) - 6)
+    units = ["us/genome"] * 5 + ["us/network/step"] * (len(names) - 5)
     lines = ["| | unit | clamped | sigmoid |", "|---|---|---|---|"]
     lines += [f"| {name} | {unit} | {results['clamped'][name]} | {results['sigmoid'][name]} |"
               for name, unit in zip(names, units)]

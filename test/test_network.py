@@ -79,7 +79,7 @@ def test_pruning_keeps_only_what_feeds_an_output():
               (4, -2, 3, 1.0), (5, 3, 0, 1.0, False),  # 3's only way out is disabled
               (6, -1, 4, 1.0), (7, 4, 2, 1.0)])       # 4 feeds only the pruned 2
     net = compile_genome(g)
-    assert [n[0] for n in net.nodes] == [1, 0]
+    assert net.node_ids == (1, 0)
 
 
 def test_a_cycle_through_a_disabled_connection_compiles():

@@ -22,23 +22,57 @@ from .genome import Genome, GenomeError
 __all__ = ["CompiledNetwork", "compile_genome", "FeedForwardNetwork", "BatchedNetworks"]
 
 
-class CompiledNetwork:
-    """The part of a genome that computes the outputs, in evaluation order.
+# Activation and aggregation codes of the packed rows.
+_ACT_NAMES = ("clamped", "identity", "sigmoid", "tanh", "sin", "gauss", "relu", "abs",
+              "square", "cube")
+_AGG_NAMES = ("sum", "product", "max", "min", "mean")
+assert set(_ACT_NAMES) == set(ACTIVATIONS) and set(_AGG_NAMES) == set(AGGREGATIONS), \
+    "an activation or aggregation without a code"
+_ACT_CODE = {name: code for code, name in enumerate(_ACT_NAMES)}
+_AGG_CODE = {name: code for code, name in enumerate(_AGG_NAMES)}
 
-    `nodes[i]` is ``(node_id, bias, response, activation, aggregation, sources, weights)`` where
-    `sources` are indices into the value vector (inputs first, then `nodes` in order) and the
-    terms are in ascending innovation order. `outputs[j]` is the value index of output node j.
+
+class CompiledNetwork:
+    """The part of a genome that computes the outputs, in evaluation order, packed as the
+    batched kernel reads it (two rows, so that loading a network into a batch slot is two
+    copies):
+
+        ints   = [n, T, activation codes (n), aggregation codes (n), each node's first term
+                  and the end (n + 1), the terms' value indices (T), the outputs' (n_out)]
+        floats = [biases (n), responses (n), the terms' weights (T)]
+
+    Value index v is input v for v < num_inputs, else node v - num_inputs; a node's terms
+    are its enabled incoming connections in ascending innovation order. `node_ids[j]` is
+    node j's id in the genome.
     """
 
-    __slots__ = ("key", "num_inputs", "num_outputs", "nodes", "outputs", "_rows")
+    __slots__ = ("key", "num_inputs", "num_outputs", "node_ids", "ints", "floats")
 
-    def __init__(self, key, num_inputs, num_outputs, nodes, outputs):
-        self._rows = None   # BatchedNetworks' packed rows, made on first use
+    def __init__(self, key, num_inputs, num_outputs, node_ids, ints, floats):
         self.key = key
         self.num_inputs = num_inputs
         self.num_outputs = num_outputs
-        self.nodes = nodes
-        self.outputs = outputs
+        self.node_ids = node_ids
+        self.ints = ints
+        self.floats = floats
+
+    @property
+    def nodes(self) -> list[tuple]:
+        """Node j as ``(node_id, bias, response, activation, aggregation, sources,
+        weights)``, unpacked."""
+        ints, floats = self.ints.tolist(), self.floats.tolist()
+        n, first = ints[0], 2 + 2 * ints[0]
+        src, weight = first + n + 1, 2 * n
+        return [(nid, floats[j], floats[n + j], _ACT_NAMES[ints[2 + j]],
+                 _AGG_NAMES[ints[2 + n + j]],
+                 tuple(ints[src + ints[first + j]:src + ints[first + j + 1]]),
+                 tuple(floats[weight + ints[first + j]:weight + ints[first + j + 1]]))
+                for j, nid in enumerate(self.node_ids)]
+
+    @property
+    def outputs(self) -> tuple[int, ...]:
+        """The value index of each output node."""
+        return tuple(self.ints[len(self.ints) - self.num_outputs:].tolist())
 
 
 def compile_genome(genome: Genome, num_inputs: int | None = None,
@@ -66,18 +100,16 @@ def compile_genome(genome: Genome, num_inputs: int | None = None,
     if missing:
         raise GenomeError(f"genome {genome.key}: output node(s) {missing} missing")
 
-    in_src: dict[int, list[int]] = {nid: [] for nid in genes}
-    in_w: dict[int, list[float]] = {nid: [] for nid in genes}
+    incoming: dict[int, list] = {nid: [] for nid in genes}   # enabled connections
     conns = genome.connections
     for inn in sorted(conns):
         c = conns[inn]
-        src, dst, w = c.src, c.dst, c.weight
-        if not ((-nin <= src < 0 or src in genes) and dst in genes and isfinite(w)):
+        src = c.src
+        if not ((-nin <= src < 0 or src in genes) and c.dst in genes and isfinite(c.weight)):
             raise GenomeError(f"genome {genome.key}: connection {inn}: " +
                               _connection_problem(c, nin, genes))
         if c.enabled:
-            in_src[dst].append(src)
-            in_w[dst].append(w)
+            incoming[c.dst].append(c)
 
     # Depth-first from every node (not only from the outputs: a cycle that feeds no output
     # still breaks the feed-forward invariant), in post-order, which is topological.
@@ -86,11 +118,12 @@ def compile_genome(genome: Genome, num_inputs: int | None = None,
     for root in genes:
         if root in done:
             continue
-        stack = [(root, iter(in_src[root]))]
+        stack = [(root, iter(incoming[root]))]
         on_stack = {root}
         while stack:
             nid, it = stack[-1]
-            for src in it:
+            for c in it:
+                src = c.src
                 if src < 0 or src in done:
                     continue
                 if src in on_stack:
@@ -98,7 +131,7 @@ def compile_genome(genome: Genome, num_inputs: int | None = None,
                     cycle = path[path.index(src):] + [src]
                     raise GenomeError(f"genome {genome.key}: enabled connections form a cycle "
                                       f"{' <- '.join(map(str, cycle))}")
-                stack.append((src, iter(in_src[src])))
+                stack.append((src, iter(incoming[src])))
                 on_stack.add(src)
                 break
             else:
@@ -110,21 +143,31 @@ def compile_genome(genome: Genome, num_inputs: int | None = None,
     required = set(range(nout))
     frontier = list(required)
     while frontier:
-        for src in in_src[frontier.pop()]:
-            if src >= 0 and src not in required:
-                required.add(src)
-                frontier.append(src)
+        for c in incoming[frontier.pop()]:
+            if c.src >= 0 and c.src not in required:
+                required.add(c.src)
+                frontier.append(c.src)
 
     index = {-1 - i: i for i in range(nin)}
-    nodes = []
+    node_ids, acts, aggs, first, srcs, biases, responses, weights = [], [], [], [0], [], [], \
+        [], []
     for nid in order:
         if nid in required:
-            index[nid] = nin + len(nodes)
+            index[nid] = nin + len(node_ids)
+            node_ids.append(nid)
             g = genes[nid]
-            nodes.append((nid, g.bias, g.response, g.activation, g.aggregation,
-                          tuple([index[s] for s in in_src[nid]]), tuple(in_w[nid])))
-    return CompiledNetwork(genome.key, nin, nout, nodes,
-                           tuple([index[o] for o in range(nout)]))
+            acts.append(_ACT_CODE[g.activation])
+            aggs.append(_AGG_CODE[g.aggregation])
+            biases.append(g.bias)
+            responses.append(g.response)
+            for c in incoming[nid]:
+                srcs.append(index[c.src])
+                weights.append(c.weight)
+            first.append(len(srcs))
+    ints = np.array([len(node_ids), len(srcs), *acts, *aggs, *first, *srcs,
+                     *[index[o] for o in range(nout)]], np.int64)
+    return CompiledNetwork(genome.key, nin, nout, tuple(node_ids), ints,
+                           np.array(biases + responses + weights, np.float64))
 
 
 def _node_problem(nid: int, g) -> str:
@@ -182,13 +225,6 @@ class FeedForwardNetwork:
 # instead of raising.
 _pow = numba.types.ExternalFunction("powf64", numba.float64(numba.float64, numba.float64))
 
-_ACT_NAMES = ("clamped", "identity", "sigmoid", "tanh", "sin", "gauss", "relu", "abs",
-              "square", "cube")
-_AGG_NAMES = ("sum", "product", "max", "min", "mean")
-assert set(_ACT_NAMES) == set(ACTIVATIONS) and set(_AGG_NAMES) == set(AGGREGATIONS), \
-    "an activation or aggregation without a batched implementation"
-_ACT_CODE = {name: code for code, name in enumerate(_ACT_NAMES)}
-_AGG_CODE = {name: code for code, name in enumerate(_AGG_NAMES)}
 (_CLAMPED, _IDENTITY, _SIGMOID, _TANH, _SIN, _GAUSS, _RELU, _ABS, _SQUARE,
  _CUBE) = range(len(_ACT_NAMES))
 _SUM, _PRODUCT, _MAX, _MIN, _MEAN = range(len(_AGG_NAMES))
@@ -252,7 +288,7 @@ def _aggregate(code, ints, floats, values, src, weight, lo, hi):
 
 @numba.njit(cache=True)
 def evaluate_slot(ints, floats, values, num_inputs, out):
-    """One slot's network (its rows, laid out by `_pack`) on the inputs in
+    """One slot's network (its rows, laid out as CompiledNetwork's) on the inputs in
     values[:num_inputs]: node values go after them, the outputs into `out`. Returns False
     if an activation overflowed (the outputs are then NaN). An empty slot outputs 0.0."""
     n, terms = ints[0], ints[1]
@@ -282,32 +318,14 @@ def _activate(ints, floats, values, inputs, out, overflow):
             overflow[k] = True
 
 
-def _pack(net: CompiledNetwork) -> tuple[np.ndarray, np.ndarray]:
-    """A network as the kernel reads it: integers [nodes, terms, activation codes,
-    aggregation codes, each node's first term and the end, the terms' value indices, the
-    outputs' value indices] and floats [biases, responses, the terms' weights]."""
-    acts, aggs, first, srcs, biases, responses, weights = [], [], [0], [], [], [], []
-    for _, bias, response, act, agg, sources, ws in net.nodes:
-        acts.append(_ACT_CODE[act])
-        aggs.append(_AGG_CODE[agg])
-        srcs.extend(sources)
-        weights.extend(ws)
-        first.append(len(srcs))
-        biases.append(bias)
-        responses.append(response)
-    ints = np.array([len(acts), len(srcs), *acts, *aggs, *first, *srcs, *net.outputs], np.int64)
-    return ints, np.array(biases + responses + weights, np.float64)
-
-
 class BatchedNetworks:
     """K networks evaluated together, one per slot, bit-identical to FeedForwardNetwork.
 
     Why this shape: a rollout loads a new network into a slot the moment that slot's
     episode ends (early in evolution, several slots every step), so loading must be cheap
     and touch nothing but that slot, and a step must be one call whatever K is. A slot holds
-    its network as two rows (`_pack`, cached on the CompiledNetwork) that the compiled
-    kernel walks node by node; the rows' capacities grow, with headroom, when a network
-    does not fit. `evaluate_slot` and `arrays` let a caller fuse the networks into a larger
+    its network's two packed rows (CompiledNetwork) that the compiled kernel walks node by
+    node; the rows' capacities grow, with headroom, when a network does not fit. `evaluate_slot` and `arrays` let a caller fuse the networks into a larger
     kernel of its own (the rollout does: observation, networks and controls in one call).
 
     `overflow[k]` turns True when an activation overflowed in slot k (`square`/`cube` of a
@@ -340,12 +358,10 @@ class BatchedNetworks:
             raise GenomeError(f"network {net.key}: {net.num_inputs} inputs and "
                               f"{net.num_outputs} outputs, the batch has {self.num_inputs} "
                               f"and {self.num_outputs}")
-        if net._rows is None:
-            net._rows = _pack(net)
-        ints, floats = net._rows
+        ints, floats = net.ints, net.floats
         self._ints = _room(self._ints, len(ints))
         self._floats = _room(self._floats, len(floats))
-        self._values = _room(self._values, self.num_inputs + len(net.nodes))
+        self._values = _room(self._values, self.num_inputs + len(net.node_ids))
         self._ints[slot, :len(ints)] = ints
         self._floats[slot, :len(floats)] = floats
 

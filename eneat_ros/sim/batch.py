@@ -27,7 +27,6 @@ import os
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from typing import Callable, Sequence
 
-import mujoco
 import numba
 import numpy as np
 from mujoco import batch as mjbatch
@@ -36,16 +35,12 @@ from ..neat.evaluation import Evaluation
 from ..neat.genome import Genome, GenomeError
 from ..neat.network import BatchedNetworks, CompiledNetwork, compile_genome, evaluate_slot
 from .config import EpisodeConfig
-from .rewards import GymReward, IndependentLeg, gym_step, is_healthy, leg_reset, leg_step
+from .rewards import (GymReward, IndependentLeg, gym_step, is_healthy, leg_reset, leg_step,
+                      leg_value)
 from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
 from .seeds import check_seed, reset_noise
 
 Job = tuple[Genome, int]   # a genome and its episode seed
-
-# MjData fields of the mjSTATE_INTEGRATION components, in mjtState order
-_STATE_FIELDS = ("time", "qpos", "qvel", "act", "history", "qacc_warmstart", "ctrl",
-                 "qfrc_applied", "xfrc_applied", "eq_active", "mocap_pos", "mocap_quat",
-                 "userdata", "plugin_state", "plastic")
 
 
 class _Lane:
@@ -57,15 +52,11 @@ class _Lane:
         self.init_qpos, self.init_qvel = init_qpos, init_qvel
         self.batch = mjbatch.Batch(model, slots, nthread=threads)
         bind = self.batch.bind
-        # A fresh state row, field by field, to reset slots by writing it back: the same
-        # as Batch.reset (mj_resetData), as one vectorised write per field, without the
-        # per-call validation that costs more than the reset itself.
+        # A fresh state row (the integration state mj_resetData leaves), to reset a slot
+        # by writing it back: what Batch.reset does, without the per-call validation that
+        # costs more than the reset itself. qpos, qvel and ctrl are views of these rows.
         self.batch.reset()
-        self._fresh = [(bind(f), bind(f)[0].copy()) for f in _STATE_FIELDS if bind(f)[0].size]
-        if sum(f.size for _, f in self._fresh) != mujoco.mj_stateSize(
-                model, mujoco.mjtState.mjSTATE_INTEGRATION):
-            raise RuntimeError("this MuJoCo's integration state has components "
-                               f"{_STATE_FIELDS} does not cover")
+        self.state, self.fresh = self.batch.state, self.batch.state[0].copy()
         self.qpos, self.qvel, self.ctrl = bind("qpos"), bind("qvel"), bind("ctrl")
         self.xanchor, self.geom_xpos, self.geom_xmat = (bind("xanchor"), bind("geom_xpos"),
                                                         bind("geom_xmat"))
@@ -81,7 +72,8 @@ class _Lane:
         self.x_start = np.zeros(slots)
         self.x_before = np.zeros(slots)
         self.action = np.zeros((slots, NUM_OUTPUTS))
-        self.done = np.zeros(slots, bool)
+        self.ended = np.zeros(slots, np.int64)          # the slots whose episode ended,
+        self.finished = np.zeros((slots, len(_FINISHED)))   # and their measures
         self.errors: dict[int, str] = {}        # busy slot -> why its episode failed
         self.ids: np.ndarray | None = None      # slots to step; None: all
 
@@ -92,16 +84,14 @@ class _Lane:
     def start(self, starts: list[tuple[int, int, CompiledNetwork, int]]) -> None:
         """Begin episodes: (slot, job index, compiled network, seed) each."""
         if starts:
-            ids = np.array([s[0] for s in starts])
-            for field, fresh in self._fresh:
-                field[ids] = fresh
             for slot, job, net, _ in starts:
                 self.nets.set(slot, net)
                 self.key[slot] = net.key
                 self.job[slot] = job
-            _begin(ids, np.array([s[3] for s in starts], np.uint64), self.init_qpos,
-                   self.init_qvel, self.episode.reset_noise_scale, self.qpos, self.qvel,
-                   self.leg.kernel_args, self.x_start, self.steps, self.gym_return)
+            _begin(np.array([s[0] for s in starts]), np.array([s[3] for s in starts], np.uint64),
+                   self.state, self.fresh, self.init_qpos, self.init_qvel,
+                   self.episode.reset_noise_scale, self.qpos, self.qvel, self.leg.kernel_args,
+                   self.x_start, self.steps, self.gym_return)
         busy = self.job >= 0
         self.ids = None if busy.all() else np.flatnonzero(busy)
 
@@ -122,42 +112,39 @@ class _Lane:
 
     def account(self) -> list[tuple[int, int, Evaluation]]:
         """Rewards of the step just simulated; the episodes that ended, as (slot, job,
-        evaluation) with the evaluation built from this lane's counters."""
-        ended = _account(self.job, self.qpos, self.xanchor, self.geom_xpos, self.geom_xmat,
-                         self.x_before, self.action, self.gym.kernel_args,
-                         self.leg.kernel_args, self.gym_return, self.steps,
-                         self.episode.max_steps, self.episode.terminate_when_unhealthy,
-                         self.done)
-        for slot in self.errors:
-            if not self.done[slot]:
-                self.done[slot] = True
-                ended += 1
-        if not ended:
+        evaluation)."""
+        n = _account(self.job, self.qpos, self.xanchor, self.geom_xpos, self.geom_xmat,
+                     self.x_before, self.action, self.gym.kernel_args, self.leg.kernel_args,
+                     self.gym_return, self.steps, self.x_start, self.episode.max_steps,
+                     self.episode.terminate_when_unhealthy, self.ended, self.finished)
+        if not (n or self.errors):
             return []
-        leg = self.leg.values()
+        ended = dict(zip(self.ended[:n].tolist(), self.finished[:n].tolist()))
+        ended.update((slot, None) for slot in self.errors if slot not in ended)
         results = []
-        for slot in np.flatnonzero(self.done).tolist():
-            key, error = self.key[slot], self.errors.pop(slot, None)
-            if error is None:
-                x_end = float(self.qpos[slot, 0])
-                result = evaluation(key, self.episode, leg[slot], self.gym_return[slot],
-                                    x_end - self.x_start[slot], self.steps[slot], x_end)
-            else:
-                result = failed(key, error)
+        for slot, measures in ended.items():
+            error = self.errors.pop(slot, None)
+            result = (failed(self.key[slot], error) if error is not None else
+                      evaluation(self.key[slot], self.episode, *measures))
             results.append((slot, int(self.job[slot]), result))
             self.job[slot] = -1
         return results
 
 
+# What _account records of an episode that ended: rollout.evaluation's arguments
+_FINISHED = ("independent_leg", "gym_return", "distance", "steps", "x_end")
+
+
 @numba.njit(cache=True, nogil=True)
-def _begin(ids, seeds, init_qpos, init_qvel, noise_scale, qpos, qvel, leg, x_start, steps,
-           gym_return):
+def _begin(ids, seeds, state, fresh, init_qpos, init_qvel, noise_scale, qpos, qvel, leg,
+           x_start, steps, gym_return):
     """Slots `ids` at the start of an episode: the state gymnasium's reset(seed) gives
-    (seeds.initial_state), the rewards and counters at zero."""
+    (mj_resetData, then seeds.initial_state), the rewards and counters at zero."""
     nq, nv = init_qpos.size, init_qvel.size
     noise = np.empty(nq + nv)
     for i in range(ids.size):
         k = ids[i]
+        state[k, :] = fresh
         reset_noise(seeds[i], -noise_scale, noise_scale, noise)
         for j in range(nq):
             qpos[k, j] = init_qpos[j] + noise[j]
@@ -198,14 +185,13 @@ def _act(job, qpos, qvel, nets, action, ctrl, x_before, overflow):
 
 @numba.njit(cache=True, nogil=True)
 def _account(job, qpos, xanchor, geom_xpos, geom_xmat, x_before, action, gym, leg,
-             gym_return, steps, max_steps, terminate, done):
+             gym_return, steps, x_start, max_steps, terminate, ended, finished):
     """The step's rewards for every busy slot, in the reference loop's order (health, gym
-    reward, Independent Leg, step count); done[k] marks the episodes that ended (length or
-    health). Returns how many."""
+    reward, Independent Leg, step count). The episodes that ended (length or health) are
+    listed in ended[:n] with their measures (_FINISHED) in finished[:n]; returns n."""
     dt, bounds = gym
-    ended = 0
+    n = 0
     for k in range(job.size):
-        done[k] = False
         if job[k] < 0:
             continue
         healthy = is_healthy(k, qpos, bounds)
@@ -213,9 +199,15 @@ def _account(job, qpos, xanchor, geom_xpos, geom_xmat, x_before, action, gym, le
         leg_step(k, qpos, xanchor, geom_xpos, geom_xmat, *leg)
         steps[k] += 1
         if steps[k] >= max_steps or (terminate and not healthy):
-            done[k] = True
-            ended += 1
-    return ended
+            x_end = qpos[k, 0]
+            ended[n] = k
+            finished[n, 0] = leg_value(k, *leg)
+            finished[n, 1] = gym_return[k]
+            finished[n, 2] = x_end - x_start[k]
+            finished[n, 3] = steps[k]
+            finished[n, 4] = x_end
+            n += 1
+    return n
 
 
 class BatchEvaluator:

@@ -94,8 +94,8 @@ class IndependentLeg:
         return out
 
     def values(self) -> np.ndarray:
-        """R = L_l + L_r - |L_l - L_r| of every simulation."""
-        return self.left + self.right - np.abs(self.left - self.right)
+        """R of every simulation (`leg_value`)."""
+        return np.array([leg_value(k, *self.kernel_args) for k in range(len(self.left))])
 
     # ------------------------------------------------------------------ one simulation
     def reset(self, data: mujoco.MjData) -> None:
@@ -151,6 +151,12 @@ def leg_step(k, qpos, xanchor, geom_xpos, geom_xmat, geometry, constants, x, lef
         left[k] += r
     else:
         right[k] += r
+
+
+@numba.njit(cache=True)
+def leg_value(k, geometry, constants, x, left, right):
+    """R = L_l + L_r - |L_l - L_r| of simulation k."""
+    return left[k] + right[k] - abs(left[k] - right[k])
 
 
 @numba.njit(cache=True)
