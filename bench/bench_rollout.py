@@ -43,11 +43,16 @@ SETTINGS = {   # name: (episode keys, number of genomes)
 }
 
 
-SPLIT_NOTE = ("Where the main thread's CPU goes (one lane, physics on the main thread, "
-              "`time.thread_time` inside and outside `Batch.step`, per control step of one "
-              "simulation): unlike wall-clock ratios on a shared machine this does not depend "
-              "on the other load, and physics / (physics + Python) bounds ours / ceiling "
-              "when the Python cannot hide behind physics on otherwise idle cores.")
+SPLIT_GENOMES = {"terminating": 1024, "non-terminating, 1000 steps": 24}
+SPLIT_NOTE = ("Where the CPU goes, per control step of one simulation, on one thread "
+              "(`time.thread_time` inside and outside the physics call): ours with one lane "
+              "(physics on the main thread, inside `Batch.step`), neat-python's eval_genome "
+              "run serially (inside gymnasium's `mujoco.mj_step`; the rest is its network, "
+              "gymnasium's Python and mj_rnePostConstraint). Unlike wall-clock ratios on a "
+              "shared machine these do not depend on the other load: physics / (physics + "
+              "Python) bounds ours / ceiling when the Python cannot hide behind physics, and "
+              "neat-python's CPU per step over ours is ours / neat-python when both use the "
+              "cores equally well.")
 
 
 def jobs_for(setting: str):
@@ -69,6 +74,7 @@ def run_ours(setting: str, slots: int) -> dict:
     from eneat_ros.sim.batch import BatchEvaluator
     episode, jobs = jobs_for(setting)
     with BatchEvaluator(episode, slots=slots) as evaluator:
+        evaluator.evaluate(jobs[:4])   # warm up: load the compiled kernels (numba's cache)
         t = time.perf_counter()
         results = evaluator.evaluate(jobs)
         seconds = time.perf_counter() - t
@@ -205,12 +211,44 @@ def run_split(setting: str, slots: int) -> dict:
     return {"physics_us": inside[0] / steps * 1e6, "python_us": (total - inside[0]) / steps * 1e6}
 
 
+def run_neat_split(setting: str) -> dict:
+    """neat-python's CPU per control step, load-independently: its eval_genome run serially
+    in this process, CPU time inside mujoco.mj_step (gymnasium's physics call, one per
+    step) against everything else (networks, gymnasium's Python, rnePostConstraint)."""
+    import mujoco
+
+    from neat_python_baseline import config, eval_genome, init_worker, to_neat
+    episode, jobs = jobs_for(setting)
+    cfg = config()
+    init_worker(episode, RUN_SEED)
+    genomes = [to_neat(g) for g, _ in jobs[:SPLIT_GENOMES[setting]]]
+    inside, calls, step = [0.0], [0], mujoco.mj_step
+
+    def timed(*args, **kwargs):
+        t = time.thread_time()
+        step(*args, **kwargs)
+        inside[0] += time.thread_time() - t
+        calls[0] += 1
+
+    mujoco.mj_step = timed
+    eval_genome(genomes[0], cfg)              # warm up: the environment
+    inside[0], calls[0] = 0.0, 0
+    t = time.thread_time()
+    for g in genomes:
+        eval_genome(g, cfg)
+    total = time.thread_time() - t
+    return {"physics_us": inside[0] / calls[0] * 1e6,
+            "python_us": (total - inside[0]) / calls[0] * 1e6}
+
+
 def child(argv: list[str]) -> None:
     what, setting = argv[0], argv[1]
     if what == "ours":
         out = run_ours(setting, int(argv[2]))
     elif what == "split":
         out = run_split(setting, int(argv[2]))
+    elif what == "neat-split":
+        out = run_neat_split(setting)
     elif what == "ceiling":
         out = run_ceiling(setting, int(argv[2]), argv[3])
     else:
@@ -234,8 +272,9 @@ def main() -> None:
              "neat-python steps/s | ours / neat-python | peak RSS ours (MB) |",
              "|---|---|---|---|---|---|---|---|---|"]
     rss_neat = []
-    splits = ["| episodes | K | physics CPU (us/step) | Python CPU (us/step) | Python / physics | "
-              "bound on ours / ceiling |", "|---|---|---|---|---|---|"]
+    splits = ["| episodes | K | ours: physics | ours: Python | Python / physics | "
+              "bound on ours / ceiling | neat-python: physics | neat-python: the rest | "
+              "neat-python CPU / ours |", "|---|---|---|---|---|---|---|---|---|"]
     tmp = tempfile.TemporaryDirectory()
     for setting in SETTINGS:
         recorded = Path(tmp.name) / "controls.npz"
@@ -254,12 +293,17 @@ def main() -> None:
             neat_run = spawn("neat", setting)
             if "neat" not in best or neat_run["seconds"] < best["neat"]["seconds"]:
                 best["neat"] = neat_run
+        neat_split = spawn("neat-split", setting)
+        neat_cpu = neat_split["physics_us"] + neat_split["python_us"]
         for slots in (64, 256):
             split = spawn("split", setting, slots)
+            ours_cpu = split["physics_us"] + split["python_us"]
             splits.append(f"| {setting} | {slots} | {split['physics_us']:.1f} | "
                           f"{split['python_us']:.1f} | "
                           f"{split['python_us'] / split['physics_us']:.1%} | "
-                          f"{split['physics_us'] / (split['physics_us'] + split['python_us']):.1%} |")
+                          f"{split['physics_us'] / ours_cpu:.1%} | "
+                          f"{neat_split['physics_us']:.1f} | {neat_split['python_us']:.1f} | "
+                          f"{neat_cpu / ours_cpu:.2f}x |")
         steps = best[("ours", 64)]["steps"]
         same = best["neat"]["returns"] == best[("ours", 64)]["returns"]
         neat_rate = steps / best["neat"]["seconds"]
