@@ -26,7 +26,8 @@ from genomes import evolved_genome  # noqa: E402
 from machine import describe  # noqa: E402
 from neat_python_baseline import config as neat_config, to_neat  # noqa: E402
 
-from eneat_ros.neat.network import BatchedNetworks, FeedForwardNetwork, compile_genome  # noqa: E402
+from eneat_ros.neat.batched import BatchedNetworks  # noqa: E402
+from eneat_ros.neat.network import FeedForwardNetwork, compile_genome  # noqa: E402
 
 
 def best_of(repeats: int, fn) -> float:

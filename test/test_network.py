@@ -8,7 +8,8 @@ import pytest
 
 from eneat_ros.neat.activations import ACTIVATIONS
 from eneat_ros.neat.genome import ConnectionGene, Genome, GenomeError, NodeGene
-from eneat_ros.neat.network import BatchedNetworks, FeedForwardNetwork, compile_genome
+from eneat_ros.neat.batched import BatchedNetworks
+from eneat_ros.neat.network import FeedForwardNetwork, compile_genome
 from genomes import evolved_genome, initial_genome, random_genome
 
 

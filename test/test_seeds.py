@@ -4,7 +4,8 @@ import pytest
 
 from eneat_ros.sim.config import EpisodeConfig
 from eneat_ros.sim.rollout import make_env
-from eneat_ros.sim.seeds import MAX_SEED, episode_seed, initial_state, reset_noise
+from eneat_ros.sim.pcg64 import reset_noise
+from eneat_ros.sim.seeds import MAX_SEED, episode_seed, initial_state
 
 
 def test_initial_state_is_gymnasiums_reset():

@@ -1,31 +1,30 @@
 """The hot path: many genomes' episodes stepped in lockstep, bit-exact with the reference.
 
 `rollout_gymnasium` is the definition; this computes the same numbers for each genome,
-bit for bit, at a fraction of the cost: K simulations live in `mujoco.batch.Batch` (MuJoCo
-on its own threads, GIL released, bit-identical to a loop of `mj_step`), their networks are
-evaluated together by `BatchedNetworks`, rewards are vectorised over the simulations with
-the same arithmetic as the gymnasium loop, and a slot takes the next genome the moment its
-episode ends.
+bit for bit, at a fraction of the cost: K simulations live in `mujoco.batch.Batch` (GIL
+released, bit-identical to a loop of `mj_step`); their observations, networks
+(`BatchedNetworks`), controls and rewards are computed by compiled kernels, one call each
+side of the physics, with the gymnasium loop's arithmetic; and a slot takes the next genome
+the moment its episode ends.
 
-Why two lanes: physics is ~90 % of the work, and the Python between two physics calls
-(networks, rewards, refills) leaves the physics threads idle if it runs between them. The
-slots are split into two lanes, each its own Batch with half the threads; while one lane's
-physics runs on a worker thread (GIL released), the main thread does the other lane's
-Python, serving the lanes in the order they finish. Where a core has room, that hides the
-Python behind physics; on a machine saturated by other work it measured the same as one
-Batch with the Python in between (bench/RESULTS.md).
+Why lanes: physics is ~90 % of the work, and the Python between two physics calls (the
+kernels, refills) would leave a Batch's threads idle if it ran between them. The slots are
+split into two lanes, each its own Batch with half the threads and its own loop on its own
+thread (act, physics, account, refill); physics and the compiled kernels release the GIL,
+so one lane's Python runs while the other's physics does, and neither lane waits for the
+other: two independent loops, as two processes would be, sharing only the job queue.
 
-What a step costs besides physics is a fixed number of numpy calls per lane (so larger
-lanes amortise it) plus, per genome, compiling, packing (a chunk of genomes at once) and
-starting its episode: for episodes of a few dozen steps that is what keeps the evaluator
-below the physics ceiling.
+Besides physics, a step costs two compiled calls per lane (observation, networks and
+controls; rewards and episode ends), and a genome costs compiling its network and starting
+its episode: for episodes of a few dozen steps, that is most of the gap to the physics
+ceiling (bench/RESULTS.md).
 """
 from __future__ import annotations
 
-import collections
 import os
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from typing import Callable, Sequence
+import threading
+from concurrent.futures import ThreadPoolExecutor, wait
+from typing import Callable, Iterable, Sequence
 
 import numba
 import numpy as np
@@ -33,12 +32,14 @@ from mujoco import batch as mjbatch
 
 from ..neat.evaluation import Evaluation
 from ..neat.genome import Genome, GenomeError
-from ..neat.network import BatchedNetworks, CompiledNetwork, compile_genome, evaluate_slot
+from ..neat.batched import BatchedNetworks, evaluate_slot
+from ..neat.network import CompiledNetwork, compile_genome
 from .config import EpisodeConfig
 from .rewards import (GymReward, IndependentLeg, gym_step, is_healthy, leg_reset, leg_step,
                       leg_value)
 from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
-from .seeds import check_seed, reset_noise
+from .pcg64 import reset_noise
+from .seeds import check_seed
 
 Job = tuple[Genome, int]   # a genome and its episode seed
 
@@ -81,6 +82,18 @@ class _Lane:
     def busy(self) -> bool:
         return bool((self.job >= 0).any())
 
+    def run(self, queue: "_Queue") -> None:
+        """Episodes until the queue is empty and every slot idle: observe and decide,
+        physics, rewards, refill the slots whose episode ended."""
+        self.start(queue.take(range(self.slots)))
+        while self.busy:
+            self.act()
+            self.physics()
+            ended = self.account()
+            if ended:
+                queue.record([(i, result) for _, i, result in ended])
+                self.start(queue.take([slot for slot, _, _ in ended]))
+
     def start(self, starts: list[tuple[int, int, CompiledNetwork, int]]) -> None:
         """Begin episodes: (slot, job index, compiled network, seed) each."""
         if starts:
@@ -96,14 +109,14 @@ class _Lane:
         self.ids = None if busy.all() else np.flatnonzero(busy)
 
     def act(self) -> None:
-        """Observe and decide: the controls of every busy slot (main thread)."""
+        """Observe and decide: the controls of every busy slot."""
         if _act(self.job, self.qpos, self.qvel, self.nets.arrays, self.action, self.ctrl,
                 self.x_before, self.nets.overflow):
             for slot in np.flatnonzero(self.nets.overflow & (self.job >= 0)).tolist():
                 self.errors.setdefault(slot, overflow_error(int(self.steps[slot])))
 
     def physics(self) -> None:
-        """One control step of every busy slot (a worker thread: the GIL is released)."""
+        """One control step of every busy slot (the GIL is released)."""
         try:
             self.batch.step(self.ids, nstep=self.episode.frame_skip)
         except mjbatch.SimulationError as exc:
@@ -139,7 +152,7 @@ _FINISHED = ("independent_leg", "gym_return", "distance", "steps", "x_end")
 def _begin(ids, seeds, state, fresh, init_qpos, init_qvel, noise_scale, qpos, qvel, leg,
            x_start, steps, gym_return):
     """Slots `ids` at the start of an episode: the state gymnasium's reset(seed) gives
-    (mj_resetData, then seeds.initial_state), the rewards and counters at zero."""
+    (mj_resetData, then seeds.initial_state's noise), the rewards and counters at zero."""
     nq, nv = init_qpos.size, init_qvel.size
     noise = np.empty(nq + nv)
     for i in range(ids.size):
@@ -254,78 +267,52 @@ class BatchEvaluator:
         (fitness -inf); the others are unaffected. `progress(n)` is told of every n
         evaluations completed (e.g. a tqdm bar's `update`)."""
         queue = _Queue(jobs, progress)
-
-        def fill(lane: _Lane, free: list[int]) -> None:
-            starts = []
-            for slot in free:
-                job = queue.next()
-                if job is None:
-                    break
-                starts.append((slot, *job))
-            lane.start(starts)
-
-        def finish(lane: _Lane) -> None:
-            ended = lane.account()
-            if ended:
-                queue.record([(i, result) for _, i, result in ended])
-                fill(lane, [slot for slot, _, _ in ended])
-
-        for lane in self._lanes:
-            fill(lane, list(range(lane.slots)))
         if self._pool is None:
-            lane = self._lanes[0]
-            while lane.busy:
-                lane.act()
-                lane.physics()
-                finish(lane)
+            self._lanes[0].run(queue)
         else:
-            # Lanes are independent but for the job queue: serve whichever finishes first,
-            # so that a lane with cheaper physics this step never waits for the other.
-            running = {}
-            for lane in self._lanes:
-                if lane.busy:
-                    lane.act()
-                    running[self._pool.submit(lane.physics)] = lane
-            while running:
-                done, _ = wait(running, return_when=FIRST_COMPLETED)
-                for future in done:
-                    lane = running.pop(future)
-                    future.result()
-                    finish(lane)
-                    if lane.busy:
-                        lane.act()
-                        running[self._pool.submit(lane.physics)] = lane
+            futures = [self._pool.submit(lane.run, queue) for lane in self._lanes]
+            wait(futures)          # both lanes stopped before an error is raised
+            for future in futures:
+                future.result()
         return queue.results
 
 
 class _Queue:
-    """The jobs of one evaluate() call, compiled a chunk at a time just ahead of need."""
-
-    CHUNK = 256
+    """The jobs of one evaluate() call, compiled as they are taken, and their results;
+    shared by the lanes' threads."""
 
     def __init__(self, jobs: Sequence[Job], progress: Callable[[int], object] | None):
         self.jobs, self.progress = jobs, progress
         self.results: list[Evaluation | None] = [None] * len(jobs)
-        self.ready: collections.deque = collections.deque()
-        self.compiled = 0
+        self.taken = 0
+        self._lock = threading.Lock()
 
-    def next(self) -> tuple[int, CompiledNetwork, int] | None:
-        """(job index, compiled network, seed) of the next job to run, or None."""
-        while not self.ready and self.compiled < len(self.jobs):
-            chunk = range(self.compiled, min(len(self.jobs), self.compiled + self.CHUNK))
-            self.compiled = chunk.stop
-            failures = []
-            for i in chunk:
+    def take(self, free: Iterable[int]) -> list[tuple[int, int, CompiledNetwork, int]]:
+        """(slot, job index, compiled network, seed) for as many of the `free` slots as
+        there are jobs left. A job that cannot be run (its genome does not compile, its
+        seed is out of range) is recorded as failed and skipped."""
+        starts = []
+        with self._lock:
+            free = iter(free)
+            slot = next(free, None)
+            while slot is not None and self.taken < len(self.jobs):
+                i = self.taken
+                self.taken += 1
                 genome, seed = self.jobs[i]
                 try:   # GenomeError is a ValueError
-                    self.ready.append((i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS),
-                                       check_seed(seed)))
+                    starts.append((slot, i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS),
+                                   check_seed(seed)))
                 except ValueError as exc:
-                    failures.append((i, failed(genome.key, str(exc))))
-            self.record(failures)
-        return self.ready.popleft() if self.ready else None
+                    self._record([(i, failed(genome.key, str(exc)))])
+                    continue
+                slot = next(free, None)
+        return starts
 
     def record(self, done: list[tuple[int, Evaluation]]) -> None:
+        with self._lock:
+            self._record(done)
+
+    def _record(self, done: list[tuple[int, Evaluation]]) -> None:
         for i, result in done:
             self.results[i] = result
         if done and self.progress is not None:
