@@ -18,9 +18,11 @@ A generation is one round of evaluations:
 """
 from __future__ import annotations
 
+import gc
 import logging
 import math
 import statistics
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from typing import Iterable
 
@@ -40,6 +42,24 @@ log = logging.getLogger(__name__)
 
 STATE_FORMAT = "eneat_ros/evolution-state"
 STATE_VERSION = 1
+
+
+@contextmanager
+def _collector_paused():
+    """Completing a generation allocates tens of thousands of small gene objects, none in a
+    cycle, and the cyclic garbage collector would scan them (and, in its older generations,
+    the whole population) dozens of times meanwhile. Pause it, then collect the youngest
+    generation once: about half the collector's time per generation. A collector the caller
+    disabled stays disabled."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+        gc.collect(0)
 
 
 class UnknownGenomeError(KeyError):
@@ -165,7 +185,8 @@ class Evolution:
             self.evaluations += 1
         if self.pending or not applied:
             return []
-        return [self._complete_generation()]
+        with _collector_paused():
+            return [self._complete_generation()]
 
     # ----------------------------------------------------------------------- generations
     def _new_key(self) -> int:
