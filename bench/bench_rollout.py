@@ -11,7 +11,9 @@ its peak RSS is its own), best of --repeats:
   the same initial states, episode lengths and resets, and the very controls the networks
   gave (recorded beforehand with the reference network in a plain mj_step loop, replayed
   with one array write per step), so that the physics is step for step ours (target: ours
-  >= 95 % of it);
+  >= 95 % of it). Twice: one Batch with all the threads, and in ours' arrangement (two
+  Batches of half the slots and threads, each looping on its own thread), which is the
+  stricter measure of what ours adds to the physics;
 - neat-python 2.x ParallelEvaluator (all cores) with its FeedForwardNetwork and
   gymnasium.make('Walker2d-v5'), written as its users write it, on the same genomes and
   episode seeds (target: ours >= 1.5x); its returns are checked equal to ours.
@@ -116,10 +118,14 @@ def record_controls(setting: str, path: Path) -> None:
     np.savez(path, lengths=[len(c) for c in controls], controls=np.concatenate(controls))
 
 
-def run_ceiling(setting: str, slots: int, path: str) -> dict:
+def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
     """Batch alone doing exactly ours' MuJoCo steps: the same initial states, the same
     controls (replayed), the same episode lengths and resets (as ours resets: no forward);
-    no networks, no rewards, one fancy-indexed control write per step."""
+    no networks, no rewards, one fancy-indexed control write per step. lanes = 1: one
+    Batch with all the threads (the issue's ceiling); lanes = 2: ours' arrangement, two
+    Batches of half the slots with half the threads, each looping on its own thread."""
+    import threading
+
     import mujoco
     from mujoco import batch as mjbatch
 
@@ -133,37 +139,51 @@ def run_ceiling(setting: str, slots: int, path: str) -> dict:
     sim = env.unwrapped
     starts = [initial_state(seed, sim.init_qpos, sim.init_qvel, episode.reset_noise_scale)
               for _, seed in jobs]
-    b = mjbatch.Batch(sim.model, slots, nthread=os.cpu_count())
-    qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
-    left = np.zeros(slots, np.int64)
-    at = np.zeros(slots, np.int64)          # row of `controls` each slot plays next
-    queue = iter(range(len(jobs)))
+    queue, lock = iter(range(len(jobs))), threading.Lock()
 
-    def refill(free):
-        taken = []
-        for slot in free:
-            i = next(queue, None)
-            if i is not None:
-                left[slot], at[slot] = lengths[i], first[i]
-                taken.append((slot, i))
-        if taken:
-            b.reset([s for s, _ in taken], stage=mujoco.mjtStage.mjSTAGE_NONE)
-            for slot, i in taken:
-                qpos[slot], qvel[slot] = starts[i]
-        busy = left > 0
-        return None if busy.all() else np.flatnonzero(busy)
+    def replay(n: int, threads: int) -> None:
+        b = mjbatch.Batch(sim.model, n, nthread=threads)
+        qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+        left = np.zeros(n, np.int64)
+        at = np.zeros(n, np.int64)          # row of `controls` each slot plays next
 
+        def refill(free):
+            taken = []
+            with lock:
+                for slot in free:
+                    i = next(queue, None)
+                    if i is not None:
+                        left[slot], at[slot] = lengths[i], first[i]
+                        taken.append((slot, i))
+            if taken:
+                b.reset([s for s, _ in taken], stage=mujoco.mjtStage.mjSTAGE_NONE)
+                for slot, i in taken:
+                    qpos[slot], qvel[slot] = starts[i]
+            busy = left > 0
+            return None if busy.all() else np.flatnonzero(busy)
+
+        ids = refill(range(n))
+        while (left > 0).any():
+            ctrl[:] = controls[np.minimum(at, len(controls) - 1)]
+            b.step(ids, nstep=episode.frame_skip)
+            busy = left > 0
+            left[busy] -= 1
+            at += 1
+            ended = np.flatnonzero(busy & (left == 0))
+            if len(ended):
+                ids = refill(ended.tolist())
+
+    cores = os.cpu_count()
     t = time.perf_counter()
-    ids = refill(range(slots))
-    while (left > 0).any():
-        ctrl[:] = controls[np.minimum(at, len(controls) - 1)]
-        b.step(ids, nstep=episode.frame_skip)
-        busy = left > 0
-        left[busy] -= 1
-        at += 1
-        ended = np.flatnonzero(busy & (left == 0))
-        if len(ended):
-            ids = refill(ended.tolist())
+    if lanes == 1:
+        replay(slots, cores)
+    else:
+        runs = [threading.Thread(target=replay, args=(n, t_))
+                for n, t_ in ((slots - slots // 2, cores - cores // 2), (slots // 2, cores // 2))]
+        for run in runs:
+            run.start()
+        for run in runs:
+            run.join()
     seconds = time.perf_counter() - t
     return {"seconds": seconds, "steps": int(lengths.sum()), "rss_mb": peak_rss_mb()}
 
@@ -250,7 +270,7 @@ def child(argv: list[str]) -> None:
     elif what == "neat-split":
         out = run_neat_split(setting)
     elif what == "ceiling":
-        out = run_ceiling(setting, int(argv[2]), argv[3])
+        out = run_ceiling(setting, int(argv[2]), argv[3], int(argv[4]))
     else:
         out = run_neat_python(setting)
     print(json.dumps(out))
@@ -268,9 +288,10 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--write", action="store_true", help="update bench/RESULTS.md")
     args = parser.parse_args()
-    lines = ["| episodes | K | steps | ours steps/s | ceiling steps/s | ours / ceiling | "
+    lines = ["| episodes | K | steps | ours steps/s | ceiling steps/s (one Batch) | "
+             "ours / ceiling | ceiling steps/s (ours' two lanes) | ours / that | "
              "neat-python steps/s | ours / neat-python | peak RSS ours (MB) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     rss_neat = []
     splits = ["| episodes | K | ours: physics | ours: Python | Python / physics | "
               "bound on ours / ceiling | neat-python: physics | neat-python: the rest | "
@@ -283,10 +304,11 @@ def main() -> None:
         for _ in range(args.repeats):      # interleaved, so that load drifts hit all alike
             for slots in (64, 256):
                 ours = spawn("ours", setting, slots)
-                ceiling = spawn("ceiling", setting, slots, recorded)
+                ceiling = spawn("ceiling", setting, slots, recorded, 1)
+                lanes = spawn("ceiling", setting, slots, recorded, 2)
                 assert np.load(recorded)["lengths"].tolist() == ours["lengths"], \
                     "the ceiling would replay other episodes than ours"
-                for name, r in (("ours", ours), ("ceiling", ceiling)):
+                for name, r in (("ours", ours), ("ceiling", ceiling), ("lanes", lanes)):
                     key = (name, slots)
                     if key not in best or r["seconds"] < best[key]["seconds"]:
                         best[key] = r
@@ -311,8 +333,10 @@ def main() -> None:
         for slots in (64, 256):
             ours, ceiling = best[("ours", slots)], best[("ceiling", slots)]
             rate, ceil_rate = steps / ours["seconds"], steps / ceiling["seconds"]
+            lanes_rate = steps / best[("lanes", slots)]["seconds"]
             lines.append(f"| {setting} | {slots} | {steps} | {rate:,.0f} | {ceil_rate:,.0f} | "
-                         f"{rate / ceil_rate:.1%} | {neat_rate:,.0f}"
+                         f"{rate / ceil_rate:.1%} | {lanes_rate:,.0f} | "
+                         f"{rate / lanes_rate:.1%} | {neat_rate:,.0f}"
                          f"{'' if same else ' (returns differ!)'} | "
                          f"{rate / neat_rate:.2f}x | {ours['rss_mb']:.0f} |")
     notes = "\n".join(f"- neat-python peak RSS, {s}: main process {m:.0f} MB, each of "

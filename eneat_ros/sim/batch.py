@@ -85,7 +85,6 @@ class _Lane:
     def run(self, queue: "_Queue") -> None:
         """Episodes until the queue is empty and every slot idle: observe and decide,
         physics, rewards, refill the slots whose episode ended."""
-        self.start(queue.take(range(self.slots)))
         while self.busy:
             self.act()
             self.physics()
@@ -267,6 +266,11 @@ class BatchEvaluator:
         (fitness -inf); the others are unaffected. `progress(n)` is told of every n
         evaluations completed (e.g. a tqdm bar's `update`)."""
         queue = _Queue(jobs, progress)
+        # Each lane starts with its share of the jobs, so that a list shorter than the
+        # slots (a generation's 200 offspring in 256 slots) keeps both lanes busy.
+        total = sum(lane.slots for lane in self._lanes)
+        for lane in self._lanes:
+            lane.start(queue.take(range(min(lane.slots, -(-len(jobs) * lane.slots // total)))))
         if self._pool is None:
             self._lanes[0].run(queue)
         else:
