@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import resource
 import subprocess
@@ -140,50 +141,63 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
     starts = [initial_state(seed, sim.init_qpos, sim.init_qvel, episode.reset_noise_scale)
               for _, seed in jobs]
     queue, lock = iter(range(len(jobs))), threading.Lock()
+    taken = [0]
 
-    def replay(n: int, threads: int) -> None:
-        b = mjbatch.Batch(sim.model, n, nthread=threads)
-        qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
-        left = np.zeros(n, np.int64)
-        at = np.zeros(n, np.int64)          # row of `controls` each slot plays next
+    class Lane:
+        """One Batch replaying its slots' controls, refilled as ours refills (at most its
+        share of the jobs left)."""
 
-        def refill(free):
-            taken = []
+        def __init__(self, n: int, threads: int):
+            self.b = mjbatch.Batch(sim.model, n, nthread=threads)
+            self.qpos, self.qvel = self.b.bind("qpos"), self.b.bind("qvel")
+            self.ctrl = self.b.bind("ctrl")
+            self.left = np.zeros(n, np.int64)
+            self.at = np.zeros(n, np.int64)    # row of `controls` each slot plays next
+            self.share = n / slots
+
+        def refill(self, free, limit=None):
+            chosen = []
             with lock:
-                for slot in free:
+                if limit is None:
+                    limit = math.ceil((len(jobs) - taken[0]) * self.share)
+                for slot in free[:limit]:
                     i = next(queue, None)
-                    if i is not None:
-                        left[slot], at[slot] = lengths[i], first[i]
-                        taken.append((slot, i))
-            if taken:
-                b.reset([s for s, _ in taken], stage=mujoco.mjtStage.mjSTAGE_NONE)
-                for slot, i in taken:
-                    qpos[slot], qvel[slot] = starts[i]
-            busy = left > 0
-            return None if busy.all() else np.flatnonzero(busy)
+                    if i is None:
+                        break
+                    taken[0] += 1
+                    self.left[slot], self.at[slot] = lengths[i], first[i]
+                    chosen.append((slot, i))
+            if chosen:
+                self.b.reset([s for s, _ in chosen], stage=mujoco.mjtStage.mjSTAGE_NONE)
+                for slot, i in chosen:
+                    self.qpos[slot], self.qvel[slot] = starts[i]
+            busy = self.left > 0
+            self.ids = None if busy.all() else np.flatnonzero(busy)
 
-        ids = refill(range(n))
-        while (left > 0).any():
-            ctrl[:] = controls[np.minimum(at, len(controls) - 1)]
-            b.step(ids, nstep=episode.frame_skip)
-            busy = left > 0
-            left[busy] -= 1
-            at += 1
-            ended = np.flatnonzero(busy & (left == 0))
-            if len(ended):
-                ids = refill(ended.tolist())
+        def run(self):
+            while (self.left > 0).any():
+                self.ctrl[:] = controls[np.minimum(self.at, len(controls) - 1)]
+                self.b.step(self.ids, nstep=episode.frame_skip)
+                busy = self.left > 0
+                self.left[busy] -= 1
+                self.at += 1
+                ended = np.flatnonzero(busy & (self.left == 0))
+                if len(ended):
+                    self.refill(ended.tolist())
 
     cores = os.cpu_count()
-    t = time.perf_counter()
     if lanes == 1:
-        replay(slots, cores)
+        parts = [Lane(slots, cores)]
     else:
-        runs = [threading.Thread(target=replay, args=(n, t_))
-                for n, t_ in ((slots - slots // 2, cores - cores // 2), (slots // 2, cores // 2))]
-        for run in runs:
-            run.start()
-        for run in runs:
-            run.join()
+        parts = [Lane(slots - slots // 2, cores - cores // 2), Lane(slots // 2, cores // 2)]
+    t = time.perf_counter()
+    for lane in parts:
+        lane.refill(list(range(len(lane.left))), math.ceil(len(jobs) * lane.share))
+    runs = [threading.Thread(target=lane.run) for lane in parts]
+    for run in runs:
+        run.start()
+    for run in runs:
+        run.join()
     seconds = time.perf_counter() - t
     return {"seconds": seconds, "steps": int(lengths.sum()), "rss_mb": peak_rss_mb()}
 

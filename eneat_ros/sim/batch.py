@@ -21,6 +21,7 @@ ceiling (bench/RESULTS.md).
 """
 from __future__ import annotations
 
+import math
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor, wait
@@ -48,8 +49,8 @@ class _Lane:
     """Slots simulated by one Batch, with their networks, rewards and episode counters."""
 
     def __init__(self, model, init_qpos, init_qvel, dt, episode: EpisodeConfig, slots: int,
-                 threads: int):
-        self.episode, self.slots = episode, slots
+                 threads: int, share: float):
+        self.episode, self.slots, self.share = episode, slots, share   # share of all slots
         self.init_qpos, self.init_qvel = init_qpos, init_qvel
         self.batch = mjbatch.Batch(model, slots, nthread=threads)
         bind = self.batch.bind
@@ -91,7 +92,7 @@ class _Lane:
             ended = self.account()
             if ended:
                 queue.record([(i, result) for _, i, result in ended])
-                self.start(queue.take([slot for slot, _, _ in ended]))
+                self.start(queue.take([slot for slot, _, _ in ended], self.share))
 
     def start(self, starts: list[tuple[int, int, CompiledNetwork, int]]) -> None:
         """Begin episodes: (slot, job index, compiled network, seed) each."""
@@ -244,7 +245,7 @@ class BatchEvaluator:
                                                                  threads // 2]
         else:
             sizes, nthreads = [slots], [threads]
-        self._lanes = [_Lane(model, qpos0, qvel0, dt, episode, n, t)
+        self._lanes = [_Lane(model, qpos0, qvel0, dt, episode, n, t, n / slots)
                        for n, t in zip(sizes, nthreads)]
         self._pool = ThreadPoolExecutor(len(self._lanes)) if len(self._lanes) > 1 else None
 
@@ -268,9 +269,8 @@ class BatchEvaluator:
         queue = _Queue(jobs, progress)
         # Each lane starts with its share of the jobs, so that a list shorter than the
         # slots (a generation's 200 offspring in 256 slots) keeps both lanes busy.
-        total = sum(lane.slots for lane in self._lanes)
         for lane in self._lanes:
-            lane.start(queue.take(range(min(lane.slots, -(-len(jobs) * lane.slots // total)))))
+            lane.start(queue.take(range(min(lane.slots, math.ceil(len(jobs) * lane.share)))))
         if self._pool is None:
             self._lanes[0].run(queue)
         else:
@@ -291,15 +291,19 @@ class _Queue:
         self.taken = 0
         self._lock = threading.Lock()
 
-    def take(self, free: Iterable[int]) -> list[tuple[int, int, CompiledNetwork, int]]:
-        """(slot, job index, compiled network, seed) for as many of the `free` slots as
-        there are jobs left. A job that cannot be run (its genome does not compile, its
-        seed is out of range) is recorded as failed and skipped."""
+    def take(self, free: Iterable[int], share: float = 1.0
+             ) -> list[tuple[int, int, CompiledNetwork, int]]:
+        """(slot, job index, compiled network, seed) for the `free` slots, as many as there
+        are jobs left but at most `share` of them (rounded up): at the end of a list, a lane
+        leaves the other its part rather than run on alone after the other ran dry. A job
+        that cannot be run (its genome does not compile, its seed is out of range) is
+        recorded as failed and skipped."""
         starts = []
         with self._lock:
+            limit = math.ceil((len(self.jobs) - self.taken) * share)
             free = iter(free)
             slot = next(free, None)
-            while slot is not None and self.taken < len(self.jobs):
+            while slot is not None and self.taken < len(self.jobs) and len(starts) < limit:
                 i = self.taken
                 self.taken += 1
                 genome, seed = self.jobs[i]
