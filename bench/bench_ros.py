@@ -6,7 +6,7 @@ and time per genome spent in messages (conversion + CDR serialisation of the req
 the result); and the evolver's idle time between a generation's last result and the next
 generation's first request (breeding + message conversion, measured in-process).
 
-    python bench/bench_ros.py [--generations 6] [--simulators 2] [--write]
+    python bench/bench_ros.py [--generations 6] [--simulators 2] [--threads 1] [--write]
 """
 from __future__ import annotations
 
@@ -45,6 +45,7 @@ def message_costs(config: RunConfig) -> dict:
     from rclpy.serialization import serialize_message
     evo = Evolution(config.neat, 0)
     genomes = evo.ask()
+    serialize_message(messages.genome_to_msg(genomes[0]))   # warm up: type support loads
     t0 = time.perf_counter()
     msgs = [messages.genome_to_msg(g) for g in genomes]
     sizes = [len(serialize_message(m)) for m in msgs]
@@ -75,6 +76,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--generations", type=int, default=6)
     ap.add_argument("--simulators", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1, help="physics threads per simulator")
     ap.add_argument("--max-steps", type=int, default=1000)
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args()
@@ -87,7 +89,7 @@ def main() -> None:
         train_dir, ros_dir = Path(tmp) / "train", Path(tmp) / "ros"
         run([sys.executable, "-m", "eneat_ros.cli", "train", *common, "--run-dir", str(train_dir)])
         run([sys.executable, "-m", "eneat_ros.cli", "launch", *common, "--run-dir", str(ros_dir),
-             "--simulators", str(args.simulators), "--threads", "1"])
+             "--simulators", str(args.simulators), "--threads", str(args.threads)])
         local, ros = evaluations_per_second(train_dir), evaluations_per_second(ros_dir)
         same = ((train_dir / "stats.jsonl").read_text().count("\n") ==
                 (ros_dir / "stats.jsonl").read_text().count("\n"))
@@ -95,7 +97,8 @@ def main() -> None:
     table = "\n".join([
         "| measure | value |", "|---|---|",
         f"| `eneat train` evaluations/s | {local:.0f} |",
-        f"| `eneat launch` ({args.simulators} simulators × 1 thread) evaluations/s | {ros:.0f} |",
+        f"| `eneat launch` ({args.simulators} simulator(s) × {args.threads} thread(s)) "
+        f"evaluations/s | {ros:.0f} |",
         f"| ROS / local | **{ros / local:.0%}** (target ≥ 90%) |",
         f"| Genome message, CDR bytes (initial genome, {costs['connections']:.0f} connections) | "
         f"{costs['genome_bytes']:.0f} |",
@@ -111,8 +114,8 @@ def main() -> None:
         from bench_results import update_section
         update_section("ROS service vs local training", (
             f"## ROS service vs local training\n\n`python bench/bench_ros.py --generations "
-            f"{args.generations} --simulators {args.simulators} --max-steps {args.max_steps} "
-            f"--write`, {time.strftime('%Y-%m-%d')}, {platform.machine()}, 2 cores shared with "
+            f"{args.generations} --simulators {args.simulators} --threads {args.threads} "
+            f"--max-steps {args.max_steps} --write`, {time.strftime('%Y-%m-%d')}, {platform.machine()}, 2 cores shared with "
             f"other work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
             f"rates exclude generation 0 (start-up and discovery).\n\n{table}\n"))
 

@@ -29,19 +29,19 @@ def genome_to_msg(genome: Genome) -> GenomeMsg:
 
 
 def genome_from_msg(msg: GenomeMsg, where: str = "genome") -> Genome:
-    # Array fields arrive as array.array (numbers) or lists (bool, string): make plain lists of
-    # Python scalars so validation sees exactly what the format allows.
+    # Array fields are array.array (numbers: the generated setters convert whatever they are
+    # given) or lists (bool, string): make plain lists of Python scalars so validation sees
+    # exactly what the format allows.
     genome = Genome.from_dict({
         "key": int(msg.key), "num_inputs": int(msg.num_inputs),
         "num_outputs": int(msg.num_outputs),
-        "nodes": {"id": [int(v) for v in msg.node_ids], "bias": list(msg.node_bias),
-                  "response": list(msg.node_response),
+        "nodes": {"id": msg.node_ids.tolist(), "bias": msg.node_bias.tolist(),
+                  "response": msg.node_response.tolist(),
                   "activation": list(msg.node_activation),
                   "aggregation": list(msg.node_aggregation)},
-        "connections": {"innovation": [int(v) for v in msg.conn_innovation],
-                        "in": [int(v) for v in msg.conn_in],
-                        "out": [int(v) for v in msg.conn_out],
-                        "weight": list(msg.conn_weight),
+        "connections": {"innovation": msg.conn_innovation.tolist(),
+                        "in": msg.conn_in.tolist(), "out": msg.conn_out.tolist(),
+                        "weight": msg.conn_weight.tolist(),
                         "enabled": [bool(v) for v in msg.conn_enabled]},
     }, where)
     genome.fitness = None if math.isnan(msg.fitness) else float(msg.fitness)
