@@ -115,8 +115,8 @@ def main() -> None:
         update_section("ROS service vs local training", (
             f"## ROS service vs local training\n\n`python bench/bench_ros.py --generations "
             f"{args.generations} --simulators {args.simulators} --threads {args.threads} "
-            f"--max-steps {args.max_steps} --write`, {time.strftime('%Y-%m-%d')}, {platform.machine()}, 2 cores shared with "
-            f"other work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
+            f"--max-steps {args.max_steps} --write`, {time.strftime('%Y-%m-%d')}, "
+            f"{platform.machine()}, 2 cores shared with other work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
             f"rates exclude generation 0 (start-up and discovery).\n\n{table}\n"))
 
 

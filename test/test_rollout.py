@@ -10,7 +10,7 @@ import pytest
 
 from eneat_ros.neat.config import ConfigError
 from eneat_ros.neat.genome import ConnectionGene, Genome, NodeGene
-from eneat_ros.sim.batch import BatchEvaluator, evaluate_batch
+from eneat_ros.sim.batch import BatchEvaluator, _Queue, evaluate_batch
 from eneat_ros.sim.config import EpisodeConfig
 from eneat_ros.sim.rollout import make_env, rollout_gymnasium
 from eneat_ros.sim.seeds import episode_seed
@@ -159,6 +159,33 @@ def test_a_failure_after_the_last_job_started_is_reported_once():
     got = evaluate_batch(jobs, episode, slots=3, threads=1)
     for g, w in zip(got, want):
         assert_same(g, w)
+
+
+def test_a_short_job_list_keeps_both_lanes_busy():
+    """96 jobs in 256 slots over two lanes: each lane starts with its half (such a list
+    once ran on one lane, at half the speed)."""
+    rng = np.random.default_rng(12)
+    jobs = jobs_of([initial_genome(rng, k) for k in range(96)])
+    episode = EpisodeConfig(max_steps=20, terminate_when_unhealthy=False)
+    with BatchEvaluator(episode, slots=256, threads=2) as evaluator:
+        results = evaluator.evaluate(jobs)
+        assert [int((lane.steps == 20).sum()) for lane in evaluator._lanes] == [48, 48]
+    assert [r.key for r in results] == [g.key for g, _ in jobs]
+
+
+def test_at_the_end_of_a_list_a_lane_takes_its_share_of_what_is_left():
+    rng = np.random.default_rng(13)
+    genomes = [initial_genome(rng, k) for k in range(10)]
+    genomes[5] = broken_genomes(rng)[2][0]          # a cycle: skipped, recorded as failed
+    queue = _Queue(jobs_of(genomes), None)
+    assert [s[1] for s in queue.take(range(4))] == [0, 1, 2, 3]
+    # 6 left, half of them: 3 started, the broken one skipped on the way
+    assert [(s[0], s[1]) for s in queue.take(range(10, 18), share=0.5)] == [(10, 4), (11, 6),
+                                                                            (12, 7)]
+    assert "cycle" in queue.results[5].error
+    assert [s[1] for s in queue.take(range(8), share=0.5)] == [8]      # ceil(2 / 2)
+    assert [s[1] for s in queue.take(range(8), share=0.5)] == [9]      # ceil(1 / 2)
+    assert queue.take(range(8)) == []
 
 
 def test_episode_config_errors():

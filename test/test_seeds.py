@@ -36,7 +36,8 @@ def test_reset_noise_is_numpys_default_rng_uniform():
 
 def test_seeds_out_of_range_are_refused():
     for bad in (-1, 2 ** 64, 1.5, True, "3"):
-        with pytest.raises(ValueError, match=r"episode seed .* is not an integer in \[0, 2\*\*64\)"):
+        with pytest.raises(ValueError,
+                           match=r"episode seed .* is not an integer in \[0, 2\*\*64\)"):
             initial_state(bad, np.zeros(9), np.zeros(9), 0.1)
 
 

@@ -8,9 +8,9 @@ parallel processes, one progress bar over all evaluations.
 
 A stopped experiment is continued by running the same command again: finished trials
 (result.json) are skipped, the others resume from their checkpoint. Trials are independent
-processes rather than threads of one evaluator because on a small machine the per-step
-Python (networks, rewards) is as costly as the physics; separate processes run it in
-parallel, where one process's two physics lanes would leave a core waiting for the GIL.
+processes with one physics thread each rather than one process at a time with all of them:
+every generation of a trial ends in a tail with only a few episodes left, and trials side
+by side fill each other's tails.
 """
 from __future__ import annotations
 

@@ -126,8 +126,9 @@ class BatchedNetworks:
     episode ends (early in evolution, several slots every step), so loading must be cheap
     and touch nothing but that slot, and a step must be one call whatever K is. A slot holds
     its network's two packed rows (CompiledNetwork) that the compiled kernel walks node by
-    node; the rows' capacities grow, with headroom, when a network does not fit. `evaluate_slot` and `arrays` let a caller fuse the networks into a larger
-    kernel of its own (the rollout does: observation, networks and controls in one call).
+    node; the rows' capacities grow, with headroom, when a network does not fit.
+    `evaluate_slot` and `arrays` let a caller fuse the networks into a larger kernel of its
+    own (the rollout does: observation, networks and controls in one call).
 
     `overflow[k]` turns True when an activation overflowed in slot k (`square`/`cube` of a
     huge value, where the scalar code raises OverflowError); that slot's outputs are then

@@ -227,8 +227,9 @@ class BatchEvaluator:
     """Evaluates lists of (genome, seed) jobs; keeps its simulations between calls, since
     the evolver and simulator nodes call it every generation.
 
-    `slots` simulations run at once (more slots: more work per numpy call and per physics
-    call, more memory); `threads` is the number of physics threads (0: all cores).
+    `slots` simulations run at once (more slots: more work per kernel and physics call,
+    more memory); `threads` is the number of physics threads (0: all cores), split over
+    two lanes when there are two or more.
     """
 
     def __init__(self, episode: EpisodeConfig, slots: int = 64, threads: int = 0):
