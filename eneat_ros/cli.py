@@ -20,8 +20,9 @@ PACKAGE_CONFIG = Path(__file__).resolve().parents[1] / "config"
 
 def _progress(best: float, mean: float, diversity: float, species: int, evaluations: int,
               rate: float) -> str:
-    """The progress bar's text for a generation (train and launch show the same)."""
-    return (f"best {best:.3f} mean {mean:.3f} div {diversity:.3f} species {species} "
+    """The progress bar's text for a generation (train and launch show the same). Three
+    significant digits: early Independent Leg fitness is often 1e-5 or less."""
+    return (f"best {best:.3g} mean {mean:.3g} div {diversity:.3g} species {species} "
             f"evals {evaluations} ({rate:.0f}/s)")
 
 
@@ -46,7 +47,7 @@ def _train(args: argparse.Namespace) -> int:
                     on_generation=on_generation)
     champ = evo.champion
     print(f"done: {len(evo.history)} generations, {evo.evaluations} evaluations; champion "
-          f"{champ.key} fitness {champ.fitness:.4f}\nchampion: {run_dir.champion_path}")
+          f"{champ.key} fitness {champ.fitness:.4g}\nchampion: {run_dir.champion_path}")
     return 0
 
 

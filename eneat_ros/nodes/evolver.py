@@ -129,8 +129,8 @@ class Evolver(Node):
         if stats.champion_improved:
             self.champion_pub.publish(messages.genome_to_msg(self.evo.champion))
         self.get_logger().info(
-            f"generation {stats.generation}: best {stats.best_fitness:.4f} mean "
-            f"{stats.mean_fitness:.4f} diversity {stats.diversity:.4f} species "
+            f"generation {stats.generation}: best {stats.best_fitness:.4g} mean "
+            f"{stats.mean_fitness:.4g} diversity {stats.diversity:.4g} species "
             f"{stats.species_count} evaluations {stats.evaluations}")
         self._check_done()
 
