@@ -30,11 +30,12 @@ from eneat_ros.run_config import RunConfig  # noqa: E402
 CONFIG = ROOT / "config" / "nc_eneat.yaml"
 
 
-def evaluations_per_second(run_dir: Path) -> float:
+def evaluations_per_second(run_dir: Path, after: int = 0) -> float:
+    """Evaluations per second from the end of generation `after` to the end of the run
+    (generation 0 includes start-up and, for ROS, discovery)."""
     lines = [json.loads(t) for t in (run_dir / "stats.jsonl").read_text().splitlines()]
-    # Generation 0 includes start-up (and, for ROS, discovery): measure from its end.
-    elapsed = lines[-1]["elapsed_s"] - lines[0]["elapsed_s"]
-    return (lines[-1]["evaluations"] - lines[0]["evaluations"]) / elapsed
+    elapsed = lines[-1]["elapsed_s"] - lines[after]["elapsed_s"]
+    return (lines[-1]["evaluations"] - lines[after]["evaluations"]) / elapsed
 
 
 def run(cmd: list[str]) -> None:
@@ -78,6 +79,8 @@ def main() -> None:
     ap.add_argument("--simulators", type=int, default=2)
     ap.add_argument("--threads", type=int, default=1, help="physics threads per simulator")
     ap.add_argument("--max-steps", type=int, default=1000)
+    ap.add_argument("--settle", type=int, default=3,
+                    help="generations after which the steady-state ratio is measured")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args()
     common = ["--config", str(CONFIG), "--generations", str(args.generations), "--quiet"]
@@ -91,6 +94,10 @@ def main() -> None:
         run([sys.executable, "-m", "eneat_ros.cli", "launch", *common, "--run-dir", str(ros_dir),
              "--simulators", str(args.simulators), "--threads", str(args.threads)])
         local, ros = evaluations_per_second(train_dir), evaluations_per_second(ros_dir)
+        # Until every simulator's heartbeat has reached the evolver, work goes to those it
+        # knows: the first generations after start-up run on fewer simulators.
+        steady = (evaluations_per_second(ros_dir, args.settle) /
+                  evaluations_per_second(train_dir, args.settle))
         same = ((train_dir / "stats.jsonl").read_text().count("\n") ==
                 (ros_dir / "stats.jsonl").read_text().count("\n"))
         costs = message_costs(RunConfig.from_file(cfg))
@@ -100,6 +107,8 @@ def main() -> None:
         f"| `eneat launch` ({args.simulators} simulator(s) × {args.threads} thread(s)) "
         f"evaluations/s | {ros:.0f} |",
         f"| ROS / local | **{ros / local:.0%}** (target ≥ 90%) |",
+        f"| ROS / local after generation {args.settle} (every simulator known) | "
+        f"{steady:.0%} |",
         f"| Genome message, CDR bytes (initial genome, {costs['connections']:.0f} connections) | "
         f"{costs['genome_bytes']:.0f} |",
         f"| Result bytes per genome | {costs['result_bytes']:.0f} |",
@@ -117,7 +126,8 @@ def main() -> None:
             f"{args.generations} --simulators {args.simulators} --threads {args.threads} "
             f"--max-steps {args.max_steps} --write`, {time.strftime('%Y-%m-%d')}, "
             f"{platform.machine()}, 2 cores shared with other work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
-            f"rates exclude generation 0 (start-up and discovery).\n\n{table}\n"))
+            f"rates exclude generation 0 (start-up and discovery), the steady-state ratio "
+            f"generations 0 to {args.settle}.\n\n{table}\n"))
 
 
 if __name__ == "__main__":
