@@ -95,7 +95,7 @@ def main() -> None:
              "--simulators", str(args.simulators), "--threads", str(args.threads)])
         local, ros = evaluations_per_second(train_dir), evaluations_per_second(ros_dir)
         # Until every simulator's heartbeat has reached the evolver, work goes to those it
-        # knows: the first generations after start-up run on fewer simulators.
+        # knows: the first generations after start-up may run on fewer simulators.
         steady = (evaluations_per_second(ros_dir, args.settle) /
                   evaluations_per_second(train_dir, args.settle))
         same = ((train_dir / "stats.jsonl").read_text().count("\n") ==
@@ -107,7 +107,7 @@ def main() -> None:
         f"| `eneat launch` ({args.simulators} simulator(s) × {args.threads} thread(s)) "
         f"evaluations/s | {ros:.0f} |",
         f"| ROS / local | **{ros / local:.0%}** (target ≥ 90%) |",
-        f"| ROS / local after generation {args.settle} (every simulator known) | "
+        f"| ROS / local after generation {args.settle} | "
         f"{steady:.0%} |",
         f"| Genome message, CDR bytes (initial genome, {costs['connections']:.0f} connections) | "
         f"{costs['genome_bytes']:.0f} |",
@@ -126,7 +126,7 @@ def main() -> None:
             f"{args.generations} --simulators {args.simulators} --threads {args.threads} "
             f"--max-steps {args.max_steps} --write`, {time.strftime('%Y-%m-%d')}, "
             f"{platform.machine()}, 2 cores shared with other work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
-            f"rates exclude generation 0 (start-up and discovery), the steady-state ratio "
+            f"rates exclude generation 0 (start-up and discovery), the second ratio "
             f"generations 0 to {args.settle}.\n\n{table}\n"))
 
 
