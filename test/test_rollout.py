@@ -3,6 +3,8 @@ behaviour, gym return, distance and steps, on random, evolved-like and broken ge
 import json
 import math
 import struct
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,7 @@ import pytest
 
 from eneat_ros.neat.config import ConfigError
 from eneat_ros.neat.genome import ConnectionGene, Genome, NodeGene
-from eneat_ros.sim.batch import BatchEvaluator, _Queue, evaluate_batch
+from eneat_ros.sim.batch import BatchEvaluator, Feed, evaluate_batch
 from eneat_ros.sim.config import EpisodeConfig
 from eneat_ros.sim.rollout import make_env, rollout_gymnasium
 from eneat_ros.sim.seeds import episode_seed
@@ -177,12 +179,13 @@ def test_at_the_end_of_a_list_a_lane_takes_its_share_of_what_is_left():
     rng = np.random.default_rng(13)
     genomes = [initial_genome(rng, k) for k in range(10)]
     genomes[5] = broken_genomes(rng)[2][0]          # a cycle: skipped, recorded as failed
-    queue = _Queue(jobs_of(genomes), None)
+    queue = Feed()
+    results = queue.put(jobs_of(genomes))
     assert [s[1] for s in queue.take(range(4))] == [0, 1, 2, 3]
     # 6 left, half of them: 3 started, the broken one skipped on the way
     assert [(s[0], s[1]) for s in queue.take(range(10, 18), share=0.5)] == [(10, 4), (11, 6),
                                                                             (12, 7)]
-    assert "cycle" in queue.results[5].error
+    assert "cycle" in results[5].error
     assert [s[1] for s in queue.take(range(8), share=0.5)] == [8]      # ceil(2 / 2)
     assert [s[1] for s in queue.take(range(8), share=0.5)] == [9]      # ceil(1 / 2)
     assert queue.take(range(8)) == []
@@ -230,3 +233,32 @@ def test_evaluator_is_reusable_in_order_and_reports_progress():
     assert [e.key for e in first] == [g.key for g, _ in jobs]
     for a, b in zip(first, reversed(second)):
         assert_same(a, b)
+
+
+def test_a_served_feed_takes_jobs_as_they_come_with_the_same_results():
+    """Jobs put in pieces while the lanes run (a simulator's requests) give the results one
+    evaluate() call gives; each piece is answered by its own on_done, the lanes wait for
+    work between pieces and stop once the feed is closed."""
+    rng = np.random.default_rng(14)
+    genomes = [initial_genome(rng, k) for k in range(40)]
+    genomes[7] = broken_genomes(rng)[2][0]          # fails in take: answered all the same
+    jobs = jobs_of(genomes)
+    episode = EpisodeConfig(max_steps=30)
+    with BatchEvaluator(episode, slots=8, threads=2) as evaluator:
+        whole = evaluator.evaluate(jobs)
+        feed, answers = Feed(), {}
+        server = threading.Thread(target=evaluator.serve, args=(feed,))
+        server.start()
+        for start in range(0, 40, 6):
+            piece = jobs[start:start + 6]
+            feed.put(piece, lambda results, start=start: answers.__setitem__(start, results))
+            time.sleep(0.01 * (start % 4))
+        feed.put([], lambda results: answers.__setitem__("empty", results))
+        feed.close()
+        server.join(timeout=60)
+        assert not server.is_alive()
+    assert answers.pop("empty") == []
+    streamed = [r for start in sorted(answers) for r in answers[start]]
+    assert [(r.key, r.fitness, r.error, r.metrics) for r in streamed] == \
+        [(r.key, r.fitness, r.error, r.metrics) for r in whole]
+    assert "cycle" in streamed[7].error

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import os
 import threading
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor, wait
 from typing import Callable, Iterable, Sequence
 
@@ -83,10 +84,21 @@ class _Lane:
     def busy(self) -> bool:
         return bool((self.job >= 0).any())
 
-    def run(self, queue: "_Queue") -> None:
-        """Episodes until the queue is empty and every slot idle: observe and decide,
-        physics, rewards, refill the slots whose episode ended."""
-        while self.busy:
+    def run(self, queue: "Feed") -> None:
+        """Episodes until the queue is closed and drained and every slot idle: observe and
+        decide, physics, rewards, refill the slots whose episode ended. Jobs put while the
+        lane runs fill its idle slots; a lane with nothing to step waits for them."""
+        seen = queue.puts
+        while True:
+            if not self.busy:
+                seen = queue.puts
+                if not queue.wait():
+                    return
+                self.start(queue.take(range(self.slots), self.share))
+                continue
+            if queue.puts != seen:       # new jobs: the idle slots take their part
+                seen = queue.puts
+                self.start(queue.take(np.flatnonzero(self.job < 0).tolist(), self.share))
             self.act()
             self.physics()
             ended = self.account()
@@ -267,65 +279,138 @@ class BatchEvaluator:
         whose network overflows or simulation fails, gets an Evaluation with `error` set
         (fitness -inf); the others are unaffected. `progress(n)` is told of every n
         evaluations completed (e.g. a tqdm bar's `update`)."""
-        queue = _Queue(jobs, progress)
+        feed = Feed(progress)
+        results = feed.put(jobs)
+        feed.close()
         # Each lane starts with its share of the jobs, so that a list shorter than the
         # slots (a generation's 200 offspring in 256 slots) keeps both lanes busy.
         for lane in self._lanes:
-            lane.start(queue.take(range(min(lane.slots, math.ceil(len(jobs) * lane.share)))))
+            lane.start(feed.take(range(min(lane.slots, math.ceil(len(jobs) * lane.share)))))
+        self.serve(feed)
+        return results
+
+    def serve(self, feed: "Feed") -> None:
+        """Evaluate what `feed` is given until it is closed and drained (blocks): the lanes
+        take jobs as they are put, so work that arrives in pieces (a simulator's requests)
+        shares the slots as one list would, with no lane idle while jobs wait."""
         if self._pool is None:
-            self._lanes[0].run(queue)
-        else:
-            futures = [self._pool.submit(lane.run, queue) for lane in self._lanes]
-            wait(futures)          # both lanes stopped before an error is raised
-            for future in futures:
-                future.result()
-        return queue.results
+            self._lanes[0].run(feed)
+            return
+        futures = [self._pool.submit(self._run_lane, lane, feed) for lane in self._lanes]
+        wait(futures)          # both lanes stopped before an error is raised
+        for future in futures:
+            future.result()
+
+    @staticmethod
+    def _run_lane(lane: _Lane, feed: "Feed") -> None:
+        try:
+            lane.run(feed)
+        except BaseException:
+            feed.close()       # the other lane drains what is queued and stops
+            raise
 
 
-class _Queue:
-    """The jobs of one evaluate() call, compiled as they are taken, and their results;
-    shared by the lanes' threads."""
+class Feed:
+    """Jobs for the lanes of one evaluate() or serve() call, compiled as they are taken,
+    and their results; shared by the lanes' threads. `put` adds a list of jobs (its
+    `on_done` is called with their evaluations, in order, once all are done), `close` says
+    no more will come: the lanes stop when what was put is done."""
 
-    def __init__(self, jobs: Sequence[Job], progress: Callable[[int], object] | None):
-        self.jobs, self.progress = jobs, progress
-        self.results: list[Evaluation | None] = [None] * len(jobs)
-        self.taken = 0
-        self._lock = threading.Lock()
+    def __init__(self, progress: Callable[[int], object] | None = None):
+        self.progress = progress
+        self.puts = 0                  # how many puts so far: a lane sees new work by it
+        self._todo: deque[tuple[int, Genome, int]] = deque()   # (job id, genome, seed)
+        self._owner: dict[int, tuple[_Put, int]] = {}   # job id -> its put, index in it
+        self._next_id = 0
+        self._closed = False
+        self._cond = threading.Condition(threading.Lock())
+
+    def put(self, jobs: Sequence[Job],
+            on_done: Callable[[list[Evaluation]], object] | None = None) -> list[Evaluation]:
+        """Queue `jobs`; returns the list their evaluations are written to (complete when
+        `on_done` is called, or when evaluate()/serve() returns)."""
+        batch = _Put(len(jobs), on_done)
+        with self._cond:
+            if self._closed:
+                raise RuntimeError("feed is closed")
+            for index, (genome, seed) in enumerate(jobs):
+                self._todo.append((self._next_id, genome, seed))
+                self._owner[self._next_id] = (batch, index)
+                self._next_id += 1
+            self.puts += 1
+            self._cond.notify_all()
+        if not jobs and on_done is not None:
+            on_done(batch.results)
+        return batch.results
+
+    def close(self) -> None:
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+
+    def wait(self) -> bool:
+        """Block until there are jobs to take (True) or the feed is closed and has none
+        (False)."""
+        with self._cond:
+            while not self._todo and not self._closed:
+                self._cond.wait()
+            return bool(self._todo)
 
     def take(self, free: Iterable[int], share: float = 1.0
              ) -> list[tuple[int, int, CompiledNetwork, int]]:
-        """(slot, job index, compiled network, seed) for the `free` slots, as many as there
+        """(slot, job id, compiled network, seed) for the `free` slots, as many as there
         are jobs left but at most `share` of them (rounded up): at the end of a list, a lane
         leaves the other its part rather than run on alone after the other ran dry. A job
         that cannot be run (its genome does not compile, its seed is out of range) is
         recorded as failed and skipped."""
-        starts = []
-        with self._lock:
-            limit = math.ceil((len(self.jobs) - self.taken) * share)
+        starts, finished = [], []
+        with self._cond:
+            limit = math.ceil(len(self._todo) * share)
             free = iter(free)
             slot = next(free, None)
-            while slot is not None and self.taken < len(self.jobs) and len(starts) < limit:
-                i = self.taken
-                self.taken += 1
-                genome, seed = self.jobs[i]
+            while slot is not None and self._todo and len(starts) < limit:
+                i, genome, seed = self._todo.popleft()
                 try:   # GenomeError is a ValueError
                     starts.append((slot, i, compile_genome(genome, NUM_INPUTS, NUM_OUTPUTS),
                                    check_seed(seed)))
                 except ValueError as exc:
-                    self._record([(i, failed(genome.key, str(exc)))])
+                    finished += self._record([(i, failed(genome.key, str(exc)))])
                     continue
                 slot = next(free, None)
+        _announce(finished)
         return starts
 
     def record(self, done: list[tuple[int, Evaluation]]) -> None:
-        with self._lock:
-            self._record(done)
+        with self._cond:
+            finished = self._record(done)
+        _announce(finished)
 
-    def _record(self, done: list[tuple[int, Evaluation]]) -> None:
+    def _record(self, done: list[tuple[int, Evaluation]]) -> list["_Put"]:
+        """Store results; the puts this completed (their on_done is called outside the
+        lock, so that a slow callback does not stall the other lane)."""
+        finished = []
         for i, result in done:
-            self.results[i] = result
+            batch, index = self._owner.pop(i)
+            batch.results[index] = result
+            batch.left -= 1
+            if batch.left == 0 and batch.on_done is not None:
+                finished.append(batch)
         if done and self.progress is not None:
             self.progress(len(done))
+        return finished
+
+
+class _Put:
+    """One put's evaluations, and how many are still running."""
+
+    def __init__(self, n: int, on_done: Callable[[list[Evaluation]], object] | None):
+        self.results: list[Evaluation | None] = [None] * n
+        self.left, self.on_done = n, on_done
+
+
+def _announce(finished: list[_Put]) -> None:
+    for batch in finished:
+        batch.on_done(batch.results)
 
 
 def evaluate_batch(jobs: Sequence[Job], episode: EpisodeConfig, slots: int = 64,
