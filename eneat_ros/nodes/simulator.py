@@ -1,14 +1,16 @@
 """The simulator node: evaluates the EvaluationRequests addressed to it with the batched
 Walker2d evaluator and publishes EvaluationResults; heartbeats on eneat/worker_status.
 
-Evaluation runs on a worker thread so heartbeats keep flowing during a long batch; requests
-waiting in the queue are evaluated together, which keeps all slots busy. A malformed genome
-(or episode setting) yields an error result for that genome (or request); the node stays up.
+Each episode setting has one evaluation that runs for the node's life on its own thread
+(`BatchEvaluator.serve`): a request's genomes are put into it as they arrive and share the
+slots with whatever is running, and each request is answered the moment its last genome is
+done, so that the evolver can hand out the next small request while the slots stay busy.
+A malformed genome (or episode setting) yields an error result for that genome (or
+request); the node stays up.
 """
 from __future__ import annotations
 
 import os
-import queue
 import socket
 import threading
 import time
@@ -20,7 +22,7 @@ from .. import messages
 from ..neat.config import ConfigError
 from ..neat.evaluation import Evaluation
 from ..neat.genome import GenomeError
-from ..sim.batch import BatchEvaluator
+from ..sim.batch import BatchEvaluator, Feed
 from ..sim.config import EpisodeConfig
 from .common import (HEARTBEAT_QOS, REQUESTS, RESULTS, WORK_QOS, WORKER_STATUS, declare, run)
 
@@ -37,49 +39,101 @@ class Simulator(Node):
         self.status = self.create_publisher(WorkerStatus, WORKER_STATUS, HEARTBEAT_QOS)
         self.create_subscription(EvaluationRequest, REQUESTS, self.on_request, WORK_QOS)
         self.create_timer(period, self.heartbeat)
-        self.queue: queue.Queue[EvaluationRequest | None] = queue.Queue()
-        self.busy_slots = 0
+        self.busy_slots = 0                     # genomes put and not yet answered
         self.evaluated = 0
         self.steps_per_second = 0.0
-        self._evaluators: dict[EpisodeConfig, BatchEvaluator] = {}
-        self._worker = threading.Thread(target=self._work, name="evaluate", daemon=True)
-        self._worker.start()
+        self._steps, self._rate_since = 0, (0, time.monotonic())
+        self._lock = threading.Lock()
+        self._feeds: dict[EpisodeConfig, tuple[BatchEvaluator, Feed, threading.Thread]] = {}
         self.get_logger().info(f"simulator {self.sim_id}: {self.slots} slots, ready")
         self.heartbeat()
 
     def on_request(self, msg: EvaluationRequest) -> None:
         if msg.simulator_id in ("", self.sim_id):
-            self.queue.put(msg)
+            self._submit(msg)
 
     def heartbeat(self) -> None:
+        with self._lock:
+            steps, (since_steps, since) = self._steps, self._rate_since
+            now = time.monotonic()
+            if now - since >= 1.0:
+                self.steps_per_second = (steps - since_steps) / (now - since)
+                self._rate_since = (steps, now)
+            busy = self.busy_slots
         msg = WorkerStatus(simulator_id=self.sim_id, slots=self.slots,
-                           free_slots=max(0, self.slots - self.busy_slots),
+                           free_slots=max(0, self.slots - busy),
                            evaluated=self.evaluated, steps_per_second=self.steps_per_second,
                            threads=self.threads or (os.cpu_count() or 1))
         msg.header.stamp = self.get_clock().now().to_msg()
         self.status.publish(msg)
 
     def destroy_node(self) -> None:
-        self.queue.put(None)
-        self._worker.join(timeout=5.0)
-        for evaluator in self._evaluators.values():
+        for evaluator, feed, thread in self._feeds.values():
+            feed.close()
+            thread.join(timeout=5.0)
             evaluator.close()
         super().destroy_node()
 
-    # ----------------------------------------------------------------------- worker thread
-    def _work(self) -> None:
-        while True:
-            batch = [self.queue.get()]
-            while not self.queue.empty():
-                batch.append(self.queue.get_nowait())
-            if None in batch:
-                return
-            # Requests are grouped by episode settings: one evaluator call per group.
-            groups: dict[EpisodeConfig | str, list[EvaluationRequest]] = {}
-            for req in batch:
-                groups.setdefault(self._episode(req), []).append(req)
-            for episode, reqs in groups.items():
-                self._evaluate(episode, reqs)
+    # ----------------------------------------------------------------------- requests
+    def _submit(self, req: EvaluationRequest) -> None:
+        """Check a request and put its genomes into the evaluation for its episode; the
+        answer is published when the last of them is done (at once if none can run)."""
+        answers: list[Evaluation | None] = [None] * len(req.genomes)
+        episode = self._episode(req)
+        problem = episode if isinstance(episode, str) else None
+        if problem is None and len(req.episode_seeds) != len(req.genomes):
+            problem = "request: episode_seeds and genomes differ in length"
+        jobs, where = [], []
+        for g, genome_msg in enumerate(req.genomes):
+            if problem is not None:
+                answers[g] = Evaluation(genome_msg.key, float("-inf"), error=problem)
+                continue
+            try:
+                genome = messages.genome_from_msg(genome_msg, f"genome {genome_msg.key}")
+            except GenomeError as exc:
+                answers[g] = Evaluation(genome_msg.key, float("-inf"), error=str(exc))
+                continue
+            jobs.append((genome, int(req.episode_seeds[g])))
+            where.append(g)
+        if not jobs:
+            self._answer(req, answers)
+            return
+
+        def on_done(results: list[Evaluation]) -> None:   # on an evaluation thread
+            for g, result in zip(where, results):
+                answers[g] = result
+            with self._lock:
+                self.busy_slots -= len(jobs)
+                self._steps += sum(int(e.metrics.get("steps", 0)) for e in results)
+            self._answer(req, answers)
+
+        with self._lock:
+            self.busy_slots += len(jobs)
+        self._feed(episode).put(jobs, on_done)
+
+    def _answer(self, req: EvaluationRequest, evaluations: list[Evaluation]) -> None:
+        with self._lock:
+            self.evaluated += len(evaluations)
+        self.results.publish(messages.result_to_msg(
+            req.run_id, req.request_id, self.sim_id, evaluations,
+            self.get_clock().now().to_msg()))
+
+    def _feed(self, episode: EpisodeConfig) -> Feed:
+        """The running evaluation for `episode`, started on first use."""
+        if episode not in self._feeds:
+            evaluator = BatchEvaluator(episode, slots=self.slots, threads=self.threads)
+            feed = Feed()
+            thread = threading.Thread(target=self._serve, args=(evaluator, feed),
+                                      name="evaluate", daemon=True)
+            self._feeds[episode] = (evaluator, feed, thread)
+            thread.start()
+        return self._feeds[episode][1]
+
+    def _serve(self, evaluator: BatchEvaluator, feed: Feed) -> None:
+        try:
+            evaluator.serve(feed)
+        except Exception as exc:       # the node stays up; its requests time out elsewhere
+            self.get_logger().error(f"evaluation stopped: {exc!r}")
 
     def _episode(self, req: EvaluationRequest) -> EpisodeConfig | str:
         try:
@@ -87,45 +141,6 @@ class Simulator(Node):
                                               "request episode")
         except (ConfigError, ValueError) as exc:
             return str(exc)
-
-    def _evaluate(self, episode: EpisodeConfig | str, reqs: list[EvaluationRequest]) -> None:
-        answers: list[list[Evaluation | None]] = []
-        jobs, where = [], []
-        for r, req in enumerate(reqs):
-            answers.append([None] * len(req.genomes))
-            problem = episode if isinstance(episode, str) else None
-            if problem is None and len(req.episode_seeds) != len(req.genomes):
-                problem = "request: episode_seeds and genomes differ in length"
-            for g, genome_msg in enumerate(req.genomes):
-                if problem is not None:
-                    answers[r][g] = Evaluation(genome_msg.key, float("-inf"), error=problem)
-                    continue
-                try:
-                    genome = messages.genome_from_msg(genome_msg, f"genome {genome_msg.key}")
-                except GenomeError as exc:
-                    answers[r][g] = Evaluation(genome_msg.key, float("-inf"), error=str(exc))
-                    continue
-                jobs.append((genome, int(req.episode_seeds[g])))
-                where.append((r, g))
-        if jobs:
-            evaluator = self._evaluators.get(episode)
-            if evaluator is None:
-                evaluator = self._evaluators[episode] = BatchEvaluator(
-                    episode, slots=self.slots, threads=self.threads)
-            self.busy_slots = min(self.slots, len(jobs))
-            start = time.monotonic()
-            results = evaluator.evaluate(jobs)
-            elapsed = time.monotonic() - start
-            self.busy_slots = 0
-            steps = sum(int(e.metrics.get("steps", 0)) for e in results)
-            self.steps_per_second = steps / max(elapsed, 1e-9)
-            for (r, g), result in zip(where, results):
-                answers[r][g] = result
-        for req, evaluations in zip(reqs, answers):
-            self.evaluated += len(evaluations)
-            self.results.publish(messages.result_to_msg(
-                req.run_id, req.request_id, self.sim_id, evaluations,
-                self.get_clock().now().to_msg()))
 
 
 def main() -> None:
