@@ -7,7 +7,11 @@ evaluated twice (re-assigned after a timeout, say) and both answers are the same
 one accepted wins.
 
 - Capacity: a simulator advertises `slots`; it is kept at most `queue_factor * slots` genomes
-  outstanding, so its next batch is already waiting when the current one ends.
+  outstanding, in requests of at most `request_share * slots` genomes (at least one). Small
+  requests and a small lead keep a generation from being handed out in one piece per
+  simulator: the simulator answers each request when it is done and gets the next, so the
+  faster one takes more of the generation and both finish together, while the lead beyond
+  its slots keeps its next genomes waiting when an episode ends.
 - Liveness: a simulator not heard from for `heartbeat_timeout_s` is dropped and its
   outstanding genomes go back to the pool; a request older than `request_timeout_s` is
   re-issued to whoever has room (the original may still answer).
@@ -45,10 +49,12 @@ class _Request:
 
 class Dispatcher:
     def __init__(self, heartbeat_timeout_s: float = 5.0, request_timeout_s: float = 300.0,
-                 queue_factor: float = 2.0, first_request_id: int = 1):
+                 queue_factor: float = 1.25, request_share: float = 0.25,
+                 first_request_id: int = 1):
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.request_timeout_s = request_timeout_s
         self.queue_factor = queue_factor
+        self.request_share = request_share
         self.workers: dict[str, Worker] = {}
         self._requests: dict[int, _Request] = {}
         self._next_request = first_request_id
@@ -103,12 +109,13 @@ class Dispatcher:
             for worker_id in sorted(room):
                 if not todo:
                     break
-                # Proportional share of what is left, in one request: a simulator given its
-                # whole share at once keeps its slots refilled to the end of the generation.
+                # Proportional share of what is left, in requests of at most `size`.
                 n = min(room[worker_id], max(1, math.ceil(share * room[worker_id] / total_room)),
                         len(todo))
-                keys, todo = tuple(todo[:n]), todo[n:]
-                out.append(self._issue(worker_id, keys, now))
+                size = max(1, int(self.request_share * self.workers[worker_id].slots))
+                for i in range(0, n, size):
+                    out.append(self._issue(worker_id, tuple(todo[i:min(n, i + size)]), now))
+                todo = todo[n:]
         return out
 
     def accept(self, request_id: int, keys: list[int]) -> list[int]:
