@@ -90,7 +90,8 @@ def launch(evolver_params: dict[str, object], simulators: int, slots: int = 64,
 
     monitor = _StatsMonitor(env, on_stats) if on_stats else None
     try:
-        evolver = spawn("evolver", node_command("evolver", evolver_params))
+        evolver = spawn("evolver", node_command("evolver", {"min_simulators": simulators,
+                                                            **evolver_params}))
         for i in range(simulators):
             spawn(f"simulator-{i}", node_command("simulator", {
                 "slots": slots, "threads": threads, "simulator_id": f"sim-{i}"}))

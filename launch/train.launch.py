@@ -22,7 +22,8 @@ def _nodes(context):
     count = int(LaunchConfiguration("simulators").perform(context))
     evolver = Node(package="eneat_ros", executable="evolver", name="evolver", output="screen",
                    parameters=[config, {"run_dir": LaunchConfiguration("run_dir"),
-                                        "resume": LaunchConfiguration("resume")}])
+                                        "resume": LaunchConfiguration("resume"),
+                                        "min_simulators": max(1, count)}])
     simulators = [Node(package="eneat_ros", executable="simulator", name=f"simulator_{i}",
                        output="screen",
                        parameters=[{"simulator_id": f"{os.uname().nodename}-sim{i}",

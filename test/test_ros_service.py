@@ -99,6 +99,24 @@ def test_killed_simulator_and_late_simulator(tmp_path, children, reference):
     same_run(RunDirectory(tmp_path), reference)
 
 
+def test_evolver_waits_for_min_simulators(tmp_path, children, reference):
+    """With min_simulators 2 no work goes out while one simulator is known; the second one
+    starts the run; after min_simulators_timeout_s the evolver starts with fewer."""
+    first = simulator(children, "first")
+    ev = evolver(children, tmp_path, min_simulators=2)
+    ev.wait_for_line("simulator first joined", timeout=60)
+    with pytest.raises(AssertionError, match="timed out"):
+        ev.wait_for_line("generation 0:", timeout=4)
+    simulator(children, "second")
+    assert wait_exit(ev) == 0
+    assert ev.output().index("simulator second joined") < ev.output().index("generation 0:")
+    same_run(RunDirectory(tmp_path), reference)
+    first.proc.send_signal(signal.SIGTERM)
+    alone = evolver(children, tmp_path / "alone", min_simulators=3, min_simulators_timeout_s=2.0)
+    assert wait_exit(alone) == 0
+    same_run(RunDirectory(tmp_path / "alone"), reference)
+
+
 def test_killed_evolver_resumes_to_the_same_champion(tmp_path, children, reference):
     simulator(children, "sim")
     first = evolver(children, tmp_path)

@@ -48,6 +48,13 @@ class Evolver(Node):
                                     "this long is dropped and its work re-assigned")
         self.request_timeout = declare(self, "request_timeout_s", 600.0, "a request older than "
                                        "this is re-issued to another simulator")
+        # DDS discovery can take seconds per simulator: without waiting, the first
+        # generations of a run started with N simulators would run on fewer of them.
+        self.min_simulators = declare(self, "min_simulators", 1, "simulators to wait for "
+                                      "before the first work is handed out")
+        self.min_simulators_timeout = declare(self, "min_simulators_timeout_s", 30.0,
+                                              "start with fewer after waiting this long")
+        self._waiting_since: float | None = time.monotonic()
         try:
             self.config = RunConfig.from_mapping(values, "evolver parameters")
             self.run_dir = RunDirectory(run_dir)
@@ -87,6 +94,11 @@ class Evolver(Node):
         now = time.monotonic()
         for gone in self.dispatcher.drop_silent(now):
             self.get_logger().warning(f"simulator {gone} went silent; its work is re-assigned")
+        if self._waiting_since is not None:
+            if (len(self.dispatcher.workers) < self.min_simulators and
+                    now - self._waiting_since < self.min_simulators_timeout):
+                return
+            self._waiting_since = None
         pending = [g.key for g in self.evo.ask()]
         for a in self.dispatcher.assign(pending, now):
             msg = EvaluationRequest(run_id=self.run_id, generation=self.evo.generation,
