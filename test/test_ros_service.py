@@ -117,6 +117,12 @@ def test_evolver_waits_for_min_simulators(tmp_path, children, reference):
     same_run(RunDirectory(tmp_path / "alone"), reference)
 
 
+def test_bad_dispatch_parameters_are_refused(tmp_path, children):
+    ev = evolver(children, tmp_path, request_share=2.0)
+    assert wait_exit(ev, timeout=60) == 2
+    assert "queue_factor = 1.25 and request_share = 2.0: need 0 < request_share" in ev.output()
+
+
 def test_killed_evolver_resumes_to_the_same_champion(tmp_path, children, reference):
     simulator(children, "sim")
     first = evolver(children, tmp_path)

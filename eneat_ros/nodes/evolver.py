@@ -62,7 +62,15 @@ class Evolver(Node):
         except (ConfigError, CheckpointError) as exc:
             raise NodeExit(2, str(exc)) from exc
         self.episode_msg = messages.episode_to_msg(self.config.episode.to_mapping())
-        self.dispatcher = Dispatcher(heartbeat_timeout, self.request_timeout)
+        queue_factor = declare(self, "queue_factor", 1.25, "genomes kept outstanding per "
+                               "simulator, in multiples of its slots")
+        request_share = declare(self, "request_share", 0.25, "largest request, as a "
+                                "fraction of the simulator's slots")
+        if not (queue_factor > 0 and 0 < request_share <= queue_factor):
+            raise NodeExit(2, f"queue_factor = {queue_factor} and request_share = "
+                              f"{request_share}: need 0 < request_share <= queue_factor")
+        self.dispatcher = Dispatcher(heartbeat_timeout, self.request_timeout, queue_factor,
+                                     request_share)
         self.genome_msgs: dict[int, GenomeMsg] = {}
         self._msgs_generation = -1
         self.linger = declare(self, "exit_linger_s", 1.0, "seconds the finished evolver keeps "
