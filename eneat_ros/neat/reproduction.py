@@ -131,8 +131,9 @@ def canonical_reproduce(population: dict[int, Genome], species_set: SpeciesSet,
         for _ in range(count):
             a = parents[int(rng.integers(len(parents)))]
             b = parents[int(rng.integers(len(parents)))]
-            children.append(_child(a, b, new_key(), rng, config, tracker))
-            new_population[children[-1].key] = children[-1]
+            child = _child(a, b, new_key(), rng, config, tracker)
+            new_population[child.key] = child
+            children.append(child)
     mutate_attributes(children, rng, config)
     return new_population
 

@@ -84,27 +84,27 @@ class _Lane:
     def busy(self) -> bool:
         return bool((self.job >= 0).any())
 
-    def run(self, queue: "Feed") -> None:
-        """Episodes until the queue is closed and drained and every slot idle: observe and
+    def run(self, feed: "Feed") -> None:
+        """Episodes until the feed is closed and drained and every slot idle: observe and
         decide, physics, rewards, refill the slots whose episode ended. Jobs put while the
         lane runs fill its idle slots; a lane with nothing to step waits for them."""
-        seen = queue.puts
+        seen = feed.puts
         while True:
             if not self.busy:
-                seen = queue.puts
-                if not queue.wait():
+                seen = feed.puts
+                if not feed.wait():
                     return
-                self.start(queue.take(range(self.slots), self.share))
+                self.start(feed.take(range(self.slots), self.share))
                 continue
-            if queue.puts != seen:       # new jobs: the idle slots take their part
-                seen = queue.puts
-                self.start(queue.take(np.flatnonzero(self.job < 0).tolist(), self.share))
+            if feed.puts != seen:       # new jobs: the idle slots take their part
+                seen = feed.puts
+                self.start(feed.take(np.flatnonzero(self.job < 0).tolist(), self.share))
             self.act()
             self.physics()
             ended = self.account()
             if ended:
-                queue.record([(i, result) for _, i, result in ended])
-                self.start(queue.take([slot for slot, _, _ in ended], self.share))
+                feed.record([(i, result) for _, i, result in ended])
+                self.start(feed.take([slot for slot, _, _ in ended], self.share))
 
     def start(self, starts: list[tuple[int, int, CompiledNetwork, int]]) -> None:
         """Begin episodes: (slot, job index, compiled network, seed) each."""
