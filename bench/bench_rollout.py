@@ -7,11 +7,11 @@ not terminating (1000 steps each). Measured, in one run, each in its own process
 its peak RSS is its own), best of --repeats:
 
 - ours: BatchEvaluator(slots=K, threads=all cores).evaluate(jobs), K = 64 and 256;
-- ceiling: the same MuJoCo steps by mujoco.batch.Batch alone, same threads, no networks:
-  the same initial states, episode lengths and resets, and the very controls the networks
-  gave (recorded beforehand with the reference network in a plain mj_step loop, replayed
-  with one array write per step), so that the physics is step for step ours (target: ours
-  >= 95 % of it). Twice: one Batch with all the threads, and in ours' arrangement (two
+- ceiling: the same MuJoCo steps by mujoco.batch.Batch alone, same threads, no networks,
+  in ours' physics configuration (eneat_ros.sim.physics): the same initial states,
+  episode lengths and resets, and the very controls the networks gave (recorded
+  beforehand with the reference network in a plain mj_step loop, replayed with one array
+  write per step), so that the physics is step for step ours (target: ours >= 95 % of it). Twice: one Batch with all the threads, and in ours' arrangement (two
   Batches of half the slots and threads, each looping on its own thread), which is the
   stricter measure of what ours adds to the physics;
 - neat-python 2.x ParallelEvaluator (all cores) with its FeedForwardNetwork and
@@ -46,7 +46,14 @@ SETTINGS = {   # name: (episode keys, number of genomes)
 }
 
 
+PHYSICS_STEPS = 20_000
 SPLIT_GENOMES = {"terminating": 1024, "non-terminating, 1000 steps": 24}
+PHYSICS_NOTE = ("The physics ours runs (`eneat_ros.sim.physics`): gymnasium's model and "
+                "MuJoCo with the stage timers silenced and island discovery off, which "
+                "changes no bit of any trajectory (test/test_physics.py). CPU per control "
+                "step of a plain `mj_step` loop on one thread, replaying the recorded "
+                "episodes (20k steps), best of the repeats. The ceiling above runs this "
+                "same physics; neat-python runs gymnasium's.")
 SPLIT_NOTE = ("Where the CPU goes, per control step of one simulation, on one thread "
               "(`time.thread_time` inside and outside the physics call): ours with one lane "
               "(physics on the main thread, inside `Batch.step`), neat-python's eval_genome "
@@ -130,6 +137,7 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
     import mujoco
     from mujoco import batch as mjbatch
 
+    from eneat_ros.sim.physics import lean_model, silence_timers
     from eneat_ros.sim.rollout import make_env
     from eneat_ros.sim.seeds import initial_state
     episode, jobs = jobs_for(setting)
@@ -140,6 +148,8 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
     sim = env.unwrapped
     starts = [initial_state(seed, sim.init_qpos, sim.init_qvel, episode.reset_noise_scale)
               for _, seed in jobs]
+    model = lean_model(sim.model)      # the physics as ours runs it
+    silence_timers()
     queue, lock = iter(range(len(jobs))), threading.Lock()
     taken = [0]
 
@@ -148,7 +158,7 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
         share of the jobs left)."""
 
         def __init__(self, n: int, threads: int):
-            self.b = mjbatch.Batch(sim.model, n, nthread=threads)
+            self.b = mjbatch.Batch(model, n, nthread=threads)
             self.qpos, self.qvel = self.b.bind("qpos"), self.b.bind("qvel")
             self.ctrl = self.b.bind("ctrl")
             self.left = np.zeros(n, np.int64)
@@ -200,6 +210,37 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
         run.join()
     seconds = time.perf_counter() - t
     return {"seconds": seconds, "steps": int(lengths.sum()), "rss_mb": peak_rss_mb()}
+
+
+def run_physics(setting: str, path: str, lean: bool) -> dict:
+    """CPU per control step of a plain mj_step loop replaying the recorded episodes (the
+    first PHYSICS_STEPS steps' worth), on one thread: gymnasium's configuration, or the
+    lean one ours runs (eneat_ros.sim.physics: timers silenced, island discovery off)."""
+    import mujoco
+
+    from eneat_ros.sim.physics import lean_model, silence_timers
+    from eneat_ros.sim.rollout import make_env
+    from eneat_ros.sim.seeds import initial_state
+    episode, jobs = jobs_for(setting)
+    recorded = np.load(path)
+    lengths, controls = recorded["lengths"], recorded["controls"]
+    lengths = lengths[:np.searchsorted(np.cumsum(lengths), PHYSICS_STEPS) + 1]
+    sim = make_env(episode).unwrapped
+    model = sim.model
+    if lean:
+        model = lean_model(model)
+        silence_timers()
+    data = mujoco.MjData(model)
+    t, row = time.thread_time(), 0
+    for (_, seed), length in zip(jobs, lengths):
+        mujoco.mj_resetData(model, data)
+        data.qpos[:], data.qvel[:] = initial_state(seed, sim.init_qpos, sim.init_qvel,
+                                                   episode.reset_noise_scale)
+        for step in range(length):
+            data.ctrl[:] = controls[row + step]
+            mujoco.mj_step(model, data, nstep=episode.frame_skip)
+        row += length
+    return {"us": (time.thread_time() - t) / lengths.sum() * 1e6}
 
 
 def run_neat_python(setting: str) -> dict:
@@ -283,6 +324,8 @@ def child(argv: list[str]) -> None:
         out = run_split(setting, int(argv[2]))
     elif what == "neat-split":
         out = run_neat_split(setting)
+    elif what == "physics":
+        out = run_physics(setting, argv[2], argv[3] == "lean")
     elif what == "ceiling":
         out = run_ceiling(setting, int(argv[2]), argv[3], int(argv[4]))
     else:
@@ -307,6 +350,8 @@ def main() -> None:
              "neat-python steps/s | ours / neat-python | peak RSS ours (MB) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     rss_neat = []
+    physics = ["| episodes | gymnasium's configuration (us/step) | lean (us/step) | gain |",
+               "|---|---|---|---|"]
     splits = ["| episodes | K | ours: physics | ours: Python | Python / physics | "
               "bound on ours / ceiling | neat-python: physics | neat-python: the rest | "
               "neat-python CPU / ours |", "|---|---|---|---|---|---|---|---|---|"]
@@ -326,9 +371,14 @@ def main() -> None:
                     key = (name, slots)
                     if key not in best or r["seconds"] < best[key]["seconds"]:
                         best[key] = r
+            for lean in ("default", "lean"):
+                us = spawn("physics", setting, recorded, lean)["us"]
+                best[lean] = min(us, best.get(lean, math.inf))
             neat_run = spawn("neat", setting)
             if "neat" not in best or neat_run["seconds"] < best["neat"]["seconds"]:
                 best["neat"] = neat_run
+        physics.append(f"| {setting} | {best['default']:.1f} | {best['lean']:.1f} | "
+                       f"{best['default'] / best['lean']:.3f}x |")
         neat_split = spawn("neat-split", setting)
         neat_cpu = neat_split["physics_us"] + neat_split["python_us"]
         for slots in (64, 256):
@@ -357,8 +407,10 @@ def main() -> None:
                       f"{os.cpu_count()} workers up to {w:.0f} MB" for s, m, w in rss_neat)
     table = "\n".join(lines)
     split_table = "\n".join(splits)
+    physics_table = "\n".join(physics)
     print(table)
     print(notes)
+    print(physics_table)
     print(split_table)
     if args.write:
         from machine import describe
@@ -366,7 +418,8 @@ def main() -> None:
         update("Rollouts", "## Rollouts\n\n"
                f"`python bench/bench_rollout.py --repeats {args.repeats} --write`, "
                f"{describe()}\n\n" + __doc__.split("\n\n")[1] + "\n\n" + table + "\n\n" +
-               notes + "\n\n" + SPLIT_NOTE + "\n\n" + split_table)
+               notes + "\n\n" + PHYSICS_NOTE + "\n\n" + physics_table + "\n\n" +
+               SPLIT_NOTE + "\n\n" + split_table)
 
 
 if __name__ == "__main__":
