@@ -126,10 +126,13 @@ class Evolver(Node):
         fresh = [messages.evaluation_from_msg(e) for e in msg.evaluations
                  if e.genome_key in keys and self.evo.is_pending(e.genome_key)]
         self.ignored += len(msg.evaluations) - len(fresh)
-        for stats in self.evo.tell(fresh):
-            self._record(stats)
+        completed = self.evo.tell(fresh)
         if fresh:
-            self.dispatch()        # the next generation's first requests, without waiting
+            # The next generation's first requests go out before the checkpoint is written,
+            # so that the simulators work while the evolver records.
+            self.dispatch()
+        for stats in completed:
+            self._record(stats)
 
     # ----------------------------------------------------------------------- internals
     def _genome_msg(self, key: int) -> GenomeMsg:
