@@ -40,7 +40,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "test"), str(ROOT / "bench")]
 
 RUN_SEED = 1
 SETTINGS = {   # name: (episode keys, number of genomes)
-    "terminating": ({}, 1024),
+    "terminating": ({}, 3072),     # ~53k steps: long enough to average out a busy moment
     "non-terminating, 1000 steps": ({"terminate_when_unhealthy": False, "max_steps": 1000},
                                     96),
 }
@@ -55,14 +55,15 @@ PHYSICS_NOTE = ("The physics ours runs (`eneat_ros.sim.physics`): gymnasium's mo
                 "episodes (20k steps), best of the repeats. The ceiling above runs this "
                 "same physics; neat-python runs gymnasium's.")
 SPLIT_NOTE = ("Where the CPU goes, per control step of one simulation, on one thread "
-              "(`time.thread_time` inside and outside the physics call): ours with one lane "
-              "(physics on the main thread, inside `Batch.step`), neat-python's eval_genome "
-              "run serially (inside gymnasium's `mujoco.mj_step`; the rest is its network, "
-              "gymnasium's Python and mj_rnePostConstraint). Unlike wall-clock ratios on a "
-              "shared machine these do not depend on the other load: physics / (physics + "
-              "Python) bounds ours / ceiling when the Python cannot hide behind physics, and "
-              "neat-python's CPU per step over ours is ours / neat-python when both use the "
-              "cores equally well.")
+              "(`time.thread_time` inside and outside the physics call, best of the "
+              "repeats): ours with one lane (physics on the main thread, inside "
+              "`Batch.step`), neat-python's eval_genome run serially (inside gymnasium's "
+              "`mujoco.mj_step`; the rest is its network, gymnasium's Python and "
+              "mj_rnePostConstraint). CPU time depends less on the other load than wall "
+              "time does (a busy host still slows it): physics / (physics + Python) bounds "
+              "ours / ceiling when the Python cannot hide behind physics, and neat-python's "
+              "CPU per step over ours is ours / neat-python when both use the cores equally "
+              "well.")
 
 
 def jobs_for(setting: str):
@@ -283,7 +284,8 @@ def run_split(setting: str, slots: int) -> dict:
         results = evaluator.evaluate(jobs)
         total = time.thread_time() - t
     steps = sum(r.metrics["steps"] for r in results)
-    return {"physics_us": inside[0] / steps * 1e6, "python_us": (total - inside[0]) / steps * 1e6}
+    return {"physics_us": inside[0] / steps * 1e6, "python_us": (total - inside[0]) / steps * 1e6,
+            "cpu_us": total / steps * 1e6}
 
 
 def run_neat_split(setting: str) -> dict:
@@ -313,7 +315,7 @@ def run_neat_split(setting: str) -> dict:
         eval_genome(g, cfg)
     total = time.thread_time() - t
     return {"physics_us": inside[0] / calls[0] * 1e6,
-            "python_us": (total - inside[0]) / calls[0] * 1e6}
+            "python_us": (total - inside[0]) / calls[0] * 1e6, "cpu_us": total / calls[0] * 1e6}
 
 
 def child(argv: list[str]) -> None:
@@ -331,6 +333,12 @@ def child(argv: list[str]) -> None:
     else:
         out = run_neat_python(setting)
     print(json.dumps(out))
+
+
+def keep_least(best: dict, key, result: dict, measure: str) -> None:
+    """Best of the repeats: the run with the least `measure` (the others met more load)."""
+    if key not in best or result[measure] < best[key][measure]:
+        best[key] = result
 
 
 def spawn(*args) -> dict:
@@ -363,33 +371,30 @@ def main() -> None:
         for _ in range(args.repeats):      # interleaved, so that load drifts hit all alike
             for slots in (64, 256):
                 ours = spawn("ours", setting, slots)
-                ceiling = spawn("ceiling", setting, slots, recorded, 1)
-                lanes = spawn("ceiling", setting, slots, recorded, 2)
                 assert np.load(recorded)["lengths"].tolist() == ours["lengths"], \
                     "the ceiling would replay other episodes than ours"
-                for name, r in (("ours", ours), ("ceiling", ceiling), ("lanes", lanes)):
-                    key = (name, slots)
-                    if key not in best or r["seconds"] < best[key]["seconds"]:
-                        best[key] = r
+                keep_least(best, ("ours", slots), ours, "seconds")
+                keep_least(best, ("ceiling", slots),
+                           spawn("ceiling", setting, slots, recorded, 1), "seconds")
+                keep_least(best, ("lanes", slots),
+                           spawn("ceiling", setting, slots, recorded, 2), "seconds")
+                keep_least(best, ("split", slots), spawn("split", setting, slots), "cpu_us")
             for lean in ("default", "lean"):
-                us = spawn("physics", setting, recorded, lean)["us"]
-                best[lean] = min(us, best.get(lean, math.inf))
-            neat_run = spawn("neat", setting)
-            if "neat" not in best or neat_run["seconds"] < best["neat"]["seconds"]:
-                best["neat"] = neat_run
-        physics.append(f"| {setting} | {best['default']:.1f} | {best['lean']:.1f} | "
-                       f"{best['default'] / best['lean']:.3f}x |")
-        neat_split = spawn("neat-split", setting)
-        neat_cpu = neat_split["physics_us"] + neat_split["python_us"]
+                keep_least(best, lean, spawn("physics", setting, recorded, lean), "us")
+            keep_least(best, "neat", spawn("neat", setting), "seconds")
+            keep_least(best, "neat-split", spawn("neat-split", setting), "cpu_us")
+        physics.append(f"| {setting} | {best['default']['us']:.1f} | "
+                       f"{best['lean']['us']:.1f} | "
+                       f"{best['default']['us'] / best['lean']['us']:.3f}x |")
+        neat_split = best["neat-split"]
         for slots in (64, 256):
-            split = spawn("split", setting, slots)
-            ours_cpu = split["physics_us"] + split["python_us"]
+            split = best[("split", slots)]
             splits.append(f"| {setting} | {slots} | {split['physics_us']:.1f} | "
                           f"{split['python_us']:.1f} | "
                           f"{split['python_us'] / split['physics_us']:.1%} | "
-                          f"{split['physics_us'] / ours_cpu:.1%} | "
+                          f"{split['physics_us'] / split['cpu_us']:.1%} | "
                           f"{neat_split['physics_us']:.1f} | {neat_split['python_us']:.1f} | "
-                          f"{neat_cpu / ours_cpu:.2f}x |")
+                          f"{neat_split['cpu_us'] / split['cpu_us']:.2f}x |")
         steps = best[("ours", 64)]["steps"]
         same = best["neat"]["returns"] == best[("ours", 64)]["returns"]
         neat_rate = steps / best["neat"]["seconds"]

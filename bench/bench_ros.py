@@ -1,12 +1,14 @@
 """The ROS service against local training, on the same config, seed and generations.
 
-Measured in one run, side by side: evaluations per second of `eneat train` (one process,
+Measured in one run, side by side, --repeats times alternately (one run of each moves by
+10 to 20 % on a shared machine): evaluations per second of `eneat train` (one process,
 all cores) and of `eneat launch` (evolver + simulators over real DDS, all cores); the bytes
 and time per genome spent in messages (conversion + CDR serialisation of the request, and of
 the result); and the evolver's idle time between a generation's last result and the next
 generation's first request (breeding + message conversion, measured in-process).
 
-    python bench/bench_ros.py [--generations 6] [--simulators 2] [--threads 1] [--write]
+    python bench/bench_ros.py [--generations 6] [--simulators 2] [--threads 1] [--repeats 3]
+                              [--write]
 """
 from __future__ import annotations
 
@@ -81,6 +83,8 @@ def main() -> None:
     ap.add_argument("--max-steps", type=int, default=1000)
     ap.add_argument("--settle", type=int, default=3,
                     help="generations after which the steady-state ratio is measured")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="runs of each, alternating; the table gives medians and each run")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args()
     common = ["--config", str(CONFIG), "--generations", str(args.generations), "--quiet"]
@@ -89,26 +93,36 @@ def main() -> None:
         cfg.write_text(CONFIG.read_text().replace("max_steps: 5000",
                                                   f"max_steps: {args.max_steps}"))
         common[1] = str(cfg)
-        train_dir, ros_dir = Path(tmp) / "train", Path(tmp) / "ros"
-        run([sys.executable, "-m", "eneat_ros.cli", "train", *common, "--run-dir", str(train_dir)])
-        run([sys.executable, "-m", "eneat_ros.cli", "launch", *common, "--run-dir", str(ros_dir),
-             "--simulators", str(args.simulators), "--threads", str(args.threads)])
-        local, ros = evaluations_per_second(train_dir), evaluations_per_second(ros_dir)
-        # Until every simulator's heartbeat has reached the evolver, work goes to those it
-        # knows: the first generations after start-up may run on fewer simulators.
-        steady = (evaluations_per_second(ros_dir, args.settle) /
-                  evaluations_per_second(train_dir, args.settle))
-        same = ((train_dir / "stats.jsonl").read_text().count("\n") ==
-                (ros_dir / "stats.jsonl").read_text().count("\n"))
+        local, ros, steady = [], [], []
+        for repeat in range(args.repeats):      # alternating, so that load drifts hit both
+            train_dir, ros_dir = Path(tmp) / f"train{repeat}", Path(tmp) / f"ros{repeat}"
+            run([sys.executable, "-m", "eneat_ros.cli", "train", *common,
+                 "--run-dir", str(train_dir)])
+            run([sys.executable, "-m", "eneat_ros.cli", "launch", *common,
+                 "--run-dir", str(ros_dir), "--simulators", str(args.simulators),
+                 "--threads", str(args.threads)])
+            assert (train_dir / "stats.jsonl").read_text().count("\n") == \
+                (ros_dir / "stats.jsonl").read_text().count("\n") == args.generations
+            local.append(evaluations_per_second(train_dir))
+            ros.append(evaluations_per_second(ros_dir))
+            # Until every simulator's heartbeat has reached the evolver, work goes to those
+            # it knows: the first generations after start-up may run on fewer simulators.
+            steady.append(evaluations_per_second(ros_dir, args.settle) /
+                          evaluations_per_second(train_dir, args.settle))
         costs = message_costs(RunConfig.from_file(cfg))
+    ratios = [r / l for r, l in zip(ros, local)]
+
+    def spread(values, fmt):
+        return (f"{fmt(statistics.median(values))} (runs: "
+                f"{', '.join(fmt(v) for v in values)})")
+    percent, rate = "{:.0%}".format, "{:.0f}".format
     table = "\n".join([
-        "| measure | value |", "|---|---|",
-        f"| `eneat train` evaluations/s | {local:.0f} |",
+        "| measure | value: median of the runs (each run) |", "|---|---|",
+        f"| `eneat train` evaluations/s | {spread(local, rate)} |",
         f"| `eneat launch` ({args.simulators} simulator(s) × {args.threads} thread(s)) "
-        f"evaluations/s | {ros:.0f} |",
-        f"| ROS / local | **{ros / local:.0%}** (target ≥ 90%) |",
-        f"| ROS / local after generation {args.settle} | "
-        f"{steady:.0%} |",
+        f"evaluations/s | {spread(ros, rate)} |",
+        f"| ROS / local | **{spread(ratios, percent)}** (target ≥ 90%) |",
+        f"| ROS / local after generation {args.settle} | {spread(steady, percent)} |",
         f"| Genome message, CDR bytes (initial genome, {costs['connections']:.0f} connections) | "
         f"{costs['genome_bytes']:.0f} |",
         f"| Result bytes per genome | {costs['result_bytes']:.0f} |",
@@ -117,15 +131,16 @@ def main() -> None:
         f"| Result encode + decode, µs/genome | {costs['result_us']:.0f} |",
         f"| Evolver idle between generations (breed + convert 200), ms | {costs['idle_ms']:.1f} |",
     ])
-    print(table, "\nsame number of generations:", same)
+    print(table)
     if args.write:
         sys.path.insert(0, str(ROOT / "bench"))
         from bench_results import update_section
         update_section("ROS service vs local training", (
             f"## ROS service vs local training\n\n`python bench/bench_ros.py --generations "
             f"{args.generations} --simulators {args.simulators} --threads {args.threads} "
-            f"--max-steps {args.max_steps} --write`, {time.strftime('%Y-%m-%d')}, "
-            f"{platform.machine()}, 2 cores shared with other work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
+            f"--max-steps {args.max_steps} --repeats {args.repeats} --write`, "
+            f"{time.strftime('%Y-%m-%d')}, {platform.machine()}, 2 cores shared with other "
+            f"work. NC-eNEAT, population 200, episodes of at most {args.max_steps} steps; "
             f"rates exclude generation 0 (start-up and discovery), the second ratio "
             f"generations 0 to {args.settle}.\n\n{table}\n"))
 
