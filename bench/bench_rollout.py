@@ -7,13 +7,15 @@ not terminating (1000 steps each). Measured, in one run, each in its own process
 its peak RSS is its own), best of --repeats:
 
 - ours: BatchEvaluator(slots=K, threads=all cores).evaluate(jobs), K = 64 and 256;
-- ceiling: the same MuJoCo steps by mujoco.batch.Batch alone, same threads, no networks,
-  in ours' physics configuration (eneat_ros.sim.physics): the same initial states,
-  episode lengths and resets, and the very controls the networks gave (recorded
-  beforehand with the reference network in a plain mj_step loop, replayed with one array
-  write per step), so that the physics is step for step ours (target: ours >= 95 % of it). Twice: one Batch with all the threads, and in ours' arrangement (two
-  Batches of half the slots and threads, each looping on its own thread), which is the
-  stricter measure of what ours adds to the physics;
+- ceiling: the same MuJoCo steps by mujoco.batch.Batch alone, same threads, no networks:
+  the same initial states, episode lengths and resets, and the very controls the networks
+  gave (recorded beforehand with the reference network in a plain mj_step loop, replayed
+  with one array write per step), so that the physics is step for step ours (target: ours
+  >= 95 % of it). Three times: one Batch with all the threads and two Batches in ours'
+  arrangement (half the slots and threads each, each looping on its own thread), both in
+  ours' lean physics configuration (eneat_ros.sim.physics), the strict measure of what
+  ours adds to the physics; and one Batch stepping gymnasium's configuration, the
+  Walker2d-v5 model as a user steps it;
 - neat-python 2.x ParallelEvaluator (all cores) with its FeedForwardNetwork and
   gymnasium.make('Walker2d-v5'), written as its users write it, on the same genomes and
   episode seeds (target: ours >= 1.5x); its returns are checked equal to ours.
@@ -52,7 +54,7 @@ PHYSICS_NOTE = ("The physics ours runs (`eneat_ros.sim.physics`): gymnasium's mo
                 "MuJoCo with the stage timers silenced and island discovery off, which "
                 "changes no bit of any trajectory (test/test_physics.py). CPU per control "
                 "step of a plain `mj_step` loop on one thread, replaying the recorded "
-                "episodes (20k steps), best of the repeats. The ceiling above runs this "
+                "episodes (20k steps), best of the repeats. The lean ceilings above run this "
                 "same physics; neat-python runs gymnasium's.")
 SPLIT_NOTE = ("Where the CPU goes, per control step of one simulation, on one thread "
               "(`time.thread_time` inside and outside the physics call, best of the "
@@ -127,12 +129,13 @@ def record_controls(setting: str, path: Path) -> None:
     np.savez(path, lengths=[len(c) for c in controls], controls=np.concatenate(controls))
 
 
-def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
+def run_ceiling(setting: str, slots: int, path: str, lanes: int, lean: bool) -> dict:
     """Batch alone doing exactly ours' MuJoCo steps: the same initial states, the same
     controls (replayed), the same episode lengths and resets (as ours resets: no forward);
     no networks, no rewards, one fancy-indexed control write per step. lanes = 1: one
-    Batch with all the threads (the issue's ceiling); lanes = 2: ours' arrangement, two
-    Batches of half the slots with half the threads, each looping on its own thread."""
+    Batch with all the threads; lanes = 2: ours' arrangement, two Batches of half the
+    slots with half the threads, each looping on its own thread. lean: ours' physics
+    configuration, else gymnasium's (the Walker2d-v5 model as a user steps it)."""
     import threading
 
     import mujoco
@@ -149,8 +152,10 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int) -> dict:
     sim = env.unwrapped
     starts = [initial_state(seed, sim.init_qpos, sim.init_qvel, episode.reset_noise_scale)
               for _, seed in jobs]
-    model = lean_model(sim.model)      # the physics as ours runs it
-    silence_timers()
+    model = sim.model
+    if lean:
+        model = lean_model(model)
+        silence_timers()
     queue, lock = iter(range(len(jobs))), threading.Lock()
     taken = [0]
 
@@ -329,7 +334,7 @@ def child(argv: list[str]) -> None:
     elif what == "physics":
         out = run_physics(setting, argv[2], argv[3] == "lean")
     elif what == "ceiling":
-        out = run_ceiling(setting, int(argv[2]), argv[3], int(argv[4]))
+        out = run_ceiling(setting, int(argv[2]), argv[3], int(argv[4]), argv[5] == "lean")
     else:
         out = run_neat_python(setting)
     print(json.dumps(out))
@@ -353,10 +358,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--write", action="store_true", help="update bench/RESULTS.md")
     args = parser.parse_args()
-    lines = ["| episodes | K | steps | ours steps/s | ceiling steps/s (one Batch) | "
-             "ours / ceiling | ceiling steps/s (ours' two lanes) | ours / that | "
+    lines = ["| episodes | K | steps | ours steps/s | ceiling steps/s (one Batch, lean) | "
+             "ours / ceiling | ceiling steps/s (ours' two lanes, lean) | ours / that | "
+             "ceiling steps/s (one Batch, gymnasium's physics) | ours / that | "
              "neat-python steps/s | ours / neat-python | peak RSS ours (MB) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     rss_neat = []
     physics = ["| episodes | gymnasium's configuration (us/step) | lean (us/step) | gain |",
                "|---|---|---|---|"]
@@ -375,9 +381,12 @@ def main() -> None:
                     "the ceiling would replay other episodes than ours"
                 keep_least(best, ("ours", slots), ours, "seconds")
                 keep_least(best, ("ceiling", slots),
-                           spawn("ceiling", setting, slots, recorded, 1), "seconds")
+                           spawn("ceiling", setting, slots, recorded, 1, "lean"), "seconds")
                 keep_least(best, ("lanes", slots),
-                           spawn("ceiling", setting, slots, recorded, 2), "seconds")
+                           spawn("ceiling", setting, slots, recorded, 2, "lean"), "seconds")
+                keep_least(best, ("gym ceiling", slots),
+                           spawn("ceiling", setting, slots, recorded, 1, "gymnasium"),
+                           "seconds")
                 keep_least(best, ("split", slots), spawn("split", setting, slots), "cpu_us")
             for lean in ("default", "lean"):
                 keep_least(best, lean, spawn("physics", setting, recorded, lean), "us")
@@ -403,9 +412,11 @@ def main() -> None:
             ours, ceiling = best[("ours", slots)], best[("ceiling", slots)]
             rate, ceil_rate = steps / ours["seconds"], steps / ceiling["seconds"]
             lanes_rate = steps / best[("lanes", slots)]["seconds"]
+            gym_rate = steps / best[("gym ceiling", slots)]["seconds"]
             lines.append(f"| {setting} | {slots} | {steps} | {rate:,.0f} | {ceil_rate:,.0f} | "
                          f"{rate / ceil_rate:.1%} | {lanes_rate:,.0f} | "
-                         f"{rate / lanes_rate:.1%} | {neat_rate:,.0f}"
+                         f"{rate / lanes_rate:.1%} | {gym_rate:,.0f} | {rate / gym_rate:.1%} | "
+                         f"{neat_rate:,.0f}"
                          f"{'' if same else ' (returns differ!)'} | "
                          f"{rate / neat_rate:.2f}x | {ours['rss_mb']:.0f} |")
     notes = "\n".join(f"- neat-python peak RSS, {s}: main process {m:.0f} MB, each of "
