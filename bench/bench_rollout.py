@@ -141,7 +141,7 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int, lean: bool) -> 
     import mujoco
     from mujoco import batch as mjbatch
 
-    from eneat_ros.sim.physics import lean_model, silence_timers
+    from eneat_ros.sim.physics import lean_physics
     from eneat_ros.sim.rollout import make_env
     from eneat_ros.sim.seeds import initial_state
     episode, jobs = jobs_for(setting)
@@ -152,10 +152,7 @@ def run_ceiling(setting: str, slots: int, path: str, lanes: int, lean: bool) -> 
     sim = env.unwrapped
     starts = [initial_state(seed, sim.init_qpos, sim.init_qvel, episode.reset_noise_scale)
               for _, seed in jobs]
-    model = sim.model
-    if lean:
-        model = lean_model(model)
-        silence_timers()
+    model = lean_physics(sim.model) if lean else sim.model
     queue, lock = iter(range(len(jobs))), threading.Lock()
     taken = [0]
 
@@ -224,7 +221,7 @@ def run_physics(setting: str, path: str, lean: bool) -> dict:
     lean one ours runs (eneat_ros.sim.physics: timers silenced, island discovery off)."""
     import mujoco
 
-    from eneat_ros.sim.physics import lean_model, silence_timers
+    from eneat_ros.sim.physics import lean_physics
     from eneat_ros.sim.rollout import make_env
     from eneat_ros.sim.seeds import initial_state
     episode, jobs = jobs_for(setting)
@@ -232,10 +229,7 @@ def run_physics(setting: str, path: str, lean: bool) -> dict:
     lengths, controls = recorded["lengths"], recorded["controls"]
     lengths = lengths[:np.searchsorted(np.cumsum(lengths), PHYSICS_STEPS) + 1]
     sim = make_env(episode).unwrapped
-    model = sim.model
-    if lean:
-        model = lean_model(model)
-        silence_timers()
+    model = lean_physics(sim.model) if lean else sim.model
     data = mujoco.MjData(model)
     t, row = time.thread_time(), 0
     for (_, seed), length in zip(jobs, lengths):
@@ -388,13 +382,14 @@ def main() -> None:
                            spawn("ceiling", setting, slots, recorded, 1, "gymnasium"),
                            "seconds")
                 keep_least(best, ("split", slots), spawn("split", setting, slots), "cpu_us")
-            for lean in ("default", "lean"):
-                keep_least(best, lean, spawn("physics", setting, recorded, lean), "us")
+            for physics_kind in ("gymnasium", "lean"):
+                keep_least(best, physics_kind,
+                           spawn("physics", setting, recorded, physics_kind), "us")
             keep_least(best, "neat", spawn("neat", setting), "seconds")
             keep_least(best, "neat-split", spawn("neat-split", setting), "cpu_us")
-        physics.append(f"| {setting} | {best['default']['us']:.1f} | "
+        physics.append(f"| {setting} | {best['gymnasium']['us']:.1f} | "
                        f"{best['lean']['us']:.1f} | "
-                       f"{best['default']['us'] / best['lean']['us']:.3f}x |")
+                       f"{best['gymnasium']['us'] / best['lean']['us']:.3f}x |")
         neat_split = best["neat-split"]
         for slots in (64, 256):
             split = best[("split", slots)]

@@ -41,7 +41,7 @@ from .rewards import (GymReward, IndependentLeg, gym_step, is_healthy, leg_reset
                       leg_value)
 from .rollout import NUM_INPUTS, NUM_OUTPUTS, evaluation, failed, make_env, overflow_error
 from .pcg64 import reset_noise
-from .physics import lean_model, silence_timers
+from .physics import lean_physics
 from .seeds import check_seed
 
 Job = tuple[Genome, int]   # a genome and its episode seed
@@ -251,10 +251,9 @@ class BatchEvaluator:
         self.episode = episode
         env = make_env(episode)       # the model exactly as gymnasium builds it
         sim = env.unwrapped
-        model, qpos0, qvel0, dt = (lean_model(sim.model), sim.init_qpos.copy(),
+        model, qpos0, qvel0, dt = (lean_physics(sim.model), sim.init_qpos.copy(),
                                    sim.init_qvel.copy(), sim.dt)
         env.close()
-        silence_timers()
         threads = threads or os.cpu_count() or 1
         if threads >= 2 and slots >= 2:
             sizes, nthreads = [slots - slots // 2, slots // 2], [threads - threads // 2,

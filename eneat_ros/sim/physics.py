@@ -5,7 +5,7 @@ not anyone reads `mjData.timer` (about 10 % of a Walker2d step here), and runs c
 island discovery before every solve (a few % more). Neither touches the state: the timers
 only fill `mjData.timer`, and a model of one kinematic tree has at most one island, the
 whole constraint problem, so the solver does the same arithmetic without the discovery.
-The batched evaluator runs its physics this way; the bit-exactness tests compare it with
+The batched evaluator runs its physics this way (`lean_physics`); the bit-exactness tests compare it with
 gymnasium's own, untouched configuration, so a MuJoCo for which this stops holding fails
 them (bench/RESULTS.md has the measured gain).
 """
@@ -49,3 +49,10 @@ def lean_model(model: mujoco.MjModel) -> mujoco.MjModel:
     if model.ntree == 1:
         lean.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
     return lean
+
+
+def lean_physics(model: mujoco.MjModel) -> mujoco.MjModel:
+    """Both at once, as the batched evaluator needs them: the timers silenced in this
+    process and the lean copy of `model` to step."""
+    silence_timers()
+    return lean_model(model)
